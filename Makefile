@@ -1,0 +1,62 @@
+# Luisa — the two commands a new user runs: `make render` and `make test`.
+#
+#   make build     bootstrap (install missing Debian packages), configure, build
+#   make test      build, then run every test (lit suites and unit tests) with ctest
+#   make render    build and render the bundled scene (not available yet)
+#   make fuzz      run the IR parser fuzzer for FUZZ_SECONDS (default 60)
+#   make docs      regenerate docs/generated/ from the ODS descriptions
+#
+# Variables: BUILD_DIR (build), BUILD_TYPE (Release), CXX / CC (clang++-19 /
+# clang-19; g++-12 also works), JOBS (all cores).
+
+BUILD_DIR ?= build
+BUILD_TYPE ?= Release
+CXX_COMPILER ?= clang++-19
+C_COMPILER ?= clang-19
+JOBS ?= $(shell nproc)
+FUZZ_SECONDS ?= 60
+FUZZ_BUILD_DIR ?= build-fuzz
+
+CMAKE_FLAGS = -G Ninja \
+  -DCMAKE_BUILD_TYPE=$(BUILD_TYPE) \
+  -DCMAKE_CXX_COMPILER=$(CXX_COMPILER) \
+  -DCMAKE_C_COMPILER=$(C_COMPILER) \
+  -DCMAKE_CXX_COMPILER_LAUNCHER=ccache \
+  -DCMAKE_C_COMPILER_LAUNCHER=ccache
+
+.PHONY: all bootstrap configure build test render fuzz docs clean
+
+all: build
+
+bootstrap:
+	@scripts/bootstrap.sh
+
+configure: bootstrap
+	@if [ ! -f $(BUILD_DIR)/build.ninja ]; then \
+	  cmake -S . -B $(BUILD_DIR) $(CMAKE_FLAGS); \
+	fi
+
+build: configure
+	cmake --build $(BUILD_DIR) -j $(JOBS)
+
+test: build
+	cd $(BUILD_DIR) && ctest --output-on-failure -j $(JOBS)
+
+render: build
+	@echo "make render: the renderer is not built yet." >&2
+	@echo "The Cornell box path tracer arrives with issue #10 (first light);" >&2
+	@echo "until then there is nothing to render, and no image was written." >&2
+	@exit 1
+
+fuzz: bootstrap
+	@scripts/fuzz.sh $(FUZZ_BUILD_DIR) $(FUZZ_SECONDS)
+
+docs: build
+	cmake --build $(BUILD_DIR) --target LuisaIRDocGen
+	mkdir -p docs/generated
+	cp $(BUILD_DIR)/ir/include/luisa/ir/LuisaOps.md docs/generated/ops.md
+	cp $(BUILD_DIR)/ir/include/luisa/ir/LuisaTypes.md docs/generated/types.md
+	cp $(BUILD_DIR)/ir/include/luisa/ir/LuisaAttributes.md docs/generated/attributes.md
+
+clean:
+	rm -rf $(BUILD_DIR) $(FUZZ_BUILD_DIR)

@@ -1,0 +1,25 @@
+# -*- Python -*-
+# The lit configuration shared by every suite under test/.
+
+import os
+
+import lit.formats
+from lit.llvm import llvm_config
+
+config.name = "Luisa"
+config.test_format = lit.formats.ShTest(not llvm_config.use_lit_shell)
+config.suffixes = [".lir", ".test"]
+config.test_source_root = os.path.dirname(__file__)
+config.test_exec_root = os.path.join(config.luisa_obj_root, "test")
+config.excludes = ["Inputs", "utils", "unit", "CMakeLists.txt", "README.md",
+                   "lit.cfg.py", "lit.site.cfg.py"]
+
+# FileCheck, not, count and split-file come from LLVM 19.
+llvm_config.with_environment("PATH", config.llvm_tools_dir, append_path=True)
+llvm_config.use_default_substitutions()
+
+llvm_config.add_tool_substitutions(["luisa-opt"], [config.luisa_tools_dir])
+
+config.substitutions.append(("%python", config.python_executable))
+config.substitutions.append(("%luisa_src_root", config.luisa_src_root))
+config.substitutions.append(("%utils", os.path.join(config.luisa_src_root, "test", "utils")))

@@ -1,0 +1,9 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+add_executable(luisa-ir-unittests
+  IRLayoutTest.cpp
+  IRBuilderTest.cpp
+)
+target_link_libraries(luisa-ir-unittests PRIVATE LuisaIR luisa_compile_options GTest::gtest_main)
+gtest_discover_tests(luisa-ir-unittests PROPERTIES LABELS unit)
