@@ -368,10 +368,19 @@ LogicalResult ReturnOp::verify() {
     return emitOpError() << "must be nested in a 'luisa.kernel' or "
                             "'luisa.callable'";
   ArrayRef<Type> expected = callable.getResultTypes();
-  if (TypeRange(getOperands()) != TypeRange(expected))
-    return emitOpError() << "returns " << getOperandTypes() << " but @"
-                         << callable.getSymName() << " returns " << expected;
-  return success();
+  if (TypeRange(getOperands()) == TypeRange(expected))
+    return success();
+  InFlightDiagnostic diag = emitOpError() << "returns ";
+  if (getOperands().empty())
+    diag << "nothing";
+  else
+    diag << getOperandTypes();
+  diag << " but @" << callable.getSymName() << " returns ";
+  if (expected.empty())
+    diag << "nothing";
+  else
+    diag << expected;
+  return diag;
 }
 
 /// The innermost op around `op` (within its function) that satisfies `pred`.

@@ -883,7 +883,8 @@ def Luisa_BindlessBufferReadOp : Luisa_Op<"bindless_buffer_read"> {
                        I32:$slot, I32:$index);
   let results = (outs Luisa_ValueType:$result);
   let assemblyFormat = [{
-    $bindless `[` $slot `]` `[` $index `]` attr-dict `:` qualified(type($result))
+    $bindless `[` $slot `]` `` `[` $index `]` attr-dict `:`
+    qualified(type($result))
   }];
 }
 
