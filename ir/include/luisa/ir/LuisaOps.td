@@ -177,9 +177,13 @@ def Luisa_CallOp : Luisa_Op<"call", [
 
 //===----------------------------------------------------------------------===//
 // Terminators
+//
+// return, break and continue deliberately declare no memory effects (they
+// are not Pure): they transfer control out of the regions that hold them, so
+// an `if` or `loop` containing one is never trivially dead.
 //===----------------------------------------------------------------------===//
 
-def Luisa_ReturnOp : Luisa_Op<"return", [Pure, Terminator]> {
+def Luisa_ReturnOp : Luisa_Op<"return", [Terminator]> {
   let summary = "return from the enclosing kernel or callable";
   let description = [{
     Leaves the enclosing function from any nesting depth, with a value when the
@@ -213,7 +217,7 @@ def Luisa_YieldOp : Luisa_Op<"yield", [
   let assemblyFormat = "attr-dict";
 }
 
-def Luisa_BreakOp : Luisa_Op<"break", [Pure, Terminator]> {
+def Luisa_BreakOp : Luisa_Op<"break", [Terminator]> {
   let summary = "leave the innermost loop or switch";
   let description = [{
     As in C: transfers control to the point after the innermost enclosing
@@ -239,7 +243,7 @@ def Luisa_BreakOp : Luisa_Op<"break", [Pure, Terminator]> {
   }];
 }
 
-def Luisa_ContinueOp : Luisa_Op<"continue", [Pure, Terminator]> {
+def Luisa_ContinueOp : Luisa_Op<"continue", [Terminator]> {
   let summary = "start the next iteration of the innermost loop";
   let description = [{
     As in C: goes to the next iteration of the innermost enclosing
