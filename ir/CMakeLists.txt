@@ -11,6 +11,7 @@ add_library(LuisaIR
   lib/LuisaDialect.cpp
   lib/LuisaOps.cpp
   lib/LuisaTypes.cpp
+  lib/ModuleIO.cpp
   lib/FunctionVerifier.cpp
 )
 add_dependencies(LuisaIR LuisaIRIncGen)

@@ -4,18 +4,58 @@
 // and the generic MLIR passes. Reads .lir text or .lirb bytecode (detected by
 // the bytecode magic), writes text or, with --emit-bytecode, bytecode.
 //
+// Bytecode input is first read once in a child process (see
+// luisa::ir::checkBytecodeIsolated): corrupted files that would crash or
+// silently fail MLIR 19's bytecode reader become located errors; only then
+// does MlirOptMain run.
+//
 //===----------------------------------------------------------------------===//
 
 #include "luisa/ir/LuisaDialect.h"
+#include "luisa/ir/ModuleIO.h"
 
 #include "mlir/IR/DialectRegistry.h"
+#include "mlir/Support/FileUtilities.h"
 #include "mlir/Tools/mlir-opt/MlirOptMain.h"
 #include "mlir/Transforms/Passes.h"
+#include "llvm/Support/InitLLVM.h"
+#include "llvm/Support/MemoryBuffer.h"
+#include "llvm/Support/ToolOutputFile.h"
+
+using namespace mlir;
 
 int main(int argc, char **argv) {
-  mlir::registerTransformsPasses();
-  mlir::DialectRegistry registry;
+  llvm::InitLLVM initLLVM(argc, argv);
+  registerTransformsPasses();
+  DialectRegistry registry;
   luisa::ir::registerLuisaDialects(registry);
-  return mlir::asMainReturnCode(mlir::MlirOptMain(
-      argc, argv, "Luisa kernel IR optimizer driver\n", registry));
+
+  auto [inputFilename, outputFilename] = registerAndParseCLIOptions(
+      argc, argv, "Luisa kernel IR optimizer driver\n", registry);
+  MlirOptMainConfig config = MlirOptMainConfig::createFromCLOptions();
+  if (config.shouldShowDialects())
+    return asMainReturnCode(
+        MlirOptMain(argc, argv, inputFilename, outputFilename, registry));
+
+  std::string errorMessage;
+  std::unique_ptr<llvm::MemoryBuffer> input =
+      openInputFile(inputFilename, &errorMessage);
+  if (!input) {
+    llvm::errs() << errorMessage << "\n";
+    return 1;
+  }
+  if (luisa::ir::isBytecode(input->getBuffer()) &&
+      failed(luisa::ir::checkBytecodeIsolated(*input, registry, llvm::errs())))
+    return 1;
+
+  std::unique_ptr<llvm::ToolOutputFile> output =
+      openOutputFile(outputFilename, &errorMessage);
+  if (!output) {
+    llvm::errs() << errorMessage << "\n";
+    return 1;
+  }
+  if (failed(MlirOptMain(output->os(), std::move(input), registry, config)))
+    return 1;
+  output->keep();
+  return 0;
 }

@@ -1,0 +1,196 @@
+//===- ModuleIO.cpp - reading and writing luisa modules -------------------===//
+
+#include "luisa/ir/ModuleIO.h"
+
+#include "mlir/Bytecode/BytecodeReader.h"
+#include "mlir/Bytecode/BytecodeWriter.h"
+#include "mlir/IR/Diagnostics.h"
+#include "mlir/IR/DialectRegistry.h"
+#include "mlir/IR/MLIRContext.h"
+#include "mlir/Parser/Parser.h"
+#include "llvm/Support/MemoryBuffer.h"
+#include "llvm/Support/SourceMgr.h"
+#include "llvm/Support/raw_ostream.h"
+
+#include <csignal>
+#include <cstdio>
+#include <string>
+
+#if defined(__unix__) || defined(__APPLE__)
+#include <sys/wait.h>
+#include <unistd.h>
+#define LUISA_HAVE_FORK 1
+#endif
+
+using namespace mlir;
+
+namespace {
+
+/// How far (in bytes of stack) attribute and type resolution may recurse while
+/// bytecode is read. Legitimate nesting needs a few KiB; a reference cycle
+/// grows without bound and is cut off here, far below any thread's stack size.
+constexpr std::ptrdiff_t kMaxBytecodeNestingBytes = 256 * 1024;
+
+/// The stack address at which the current thread started reading bytecode,
+/// or null when it is not reading any.
+thread_local const char *bytecodeReadBase = nullptr;
+
+struct BytecodeReadScope {
+  BytecodeReadScope() {
+    char marker;
+    previous = bytecodeReadBase;
+    bytecodeReadBase = &marker;
+  }
+  ~BytecodeReadScope() { bytecodeReadBase = previous; }
+  const char *previous;
+};
+
+template <typename T>
+LogicalResult checkNesting(DialectBytecodeReader &reader, StringRef dialect,
+                           T &) {
+  if (!bytecodeReadBase)
+    return success();
+  char marker;
+  std::ptrdiff_t depth = bytecodeReadBase - &marker;
+  if (depth > kMaxBytecodeNestingBytes)
+    return reader.emitError()
+           << "malformed bytecode: attribute and type references of dialect '"
+           << dialect << "' nest too deeply (a reference cycle?)";
+  // Success without an entry: the dialect's own reader runs next.
+  return success();
+}
+
+} // namespace
+
+bool luisa::ir::isBytecode(StringRef data) {
+  return data.starts_with(StringRef("ML\xEFR", 4));
+}
+
+void luisa::ir::guardBytecodeReader(ParserConfig &config) {
+  BytecodeReaderConfig &bytecode = config.getBytecodeReaderConfig();
+  bytecode.attachAttributeCallback(
+      [](DialectBytecodeReader &reader, StringRef dialect, Attribute &entry) {
+        return checkNesting(reader, dialect, entry);
+      });
+  bytecode.attachTypeCallback(
+      [](DialectBytecodeReader &reader, StringRef dialect, Type &entry) {
+        return checkNesting(reader, dialect, entry);
+      });
+}
+
+OwningOpRef<ModuleOp> luisa::ir::parseModule(llvm::SourceMgr &sourceMgr,
+                                             MLIRContext *context,
+                                             bool verifyAfterParse) {
+  const llvm::MemoryBuffer *buffer =
+      sourceMgr.getMemoryBuffer(sourceMgr.getMainFileID());
+  bool sawError = false;
+  ScopedDiagnosticHandler errorObserver(context, [&](Diagnostic &diag) {
+    if (diag.getSeverity() == DiagnosticSeverity::Error)
+      sawError = true;
+    return failure(); // Let the enclosing handlers report it.
+  });
+
+  ParserConfig config(context, verifyAfterParse);
+  guardBytecodeReader(config);
+  OwningOpRef<ModuleOp> module;
+  {
+    BytecodeReadScope scope;
+    module = parseSourceFile<ModuleOp>(sourceMgr, config);
+  }
+  if (!module && !sawError) {
+    // MLIR 19's bytecode reader rejects some corrupted files without a word.
+    emitError(FileLineColLoc::get(context, buffer->getBufferIdentifier(), 0, 0))
+        << (isBytecode(buffer->getBuffer()) ? "malformed bytecode"
+                                            : "malformed input")
+        << ": the file could not be read";
+  }
+  return module;
+}
+
+/// Parses `buffer` in this process, printing diagnostics to `os`.
+static bool parseBytecodeHere(const llvm::MemoryBuffer &buffer,
+                              const DialectRegistry &registry,
+                              llvm::raw_ostream &os) {
+  MLIRContext context(registry, MLIRContext::Threading::DISABLED);
+  context.allowUnregisteredDialects(true);
+  llvm::SourceMgr sourceMgr;
+  sourceMgr.AddNewSourceBuffer(
+      llvm::MemoryBuffer::getMemBuffer(buffer.getBuffer(),
+                                       buffer.getBufferIdentifier(),
+                                       /*RequiresNullTerminator=*/false),
+      llvm::SMLoc());
+  SourceMgrDiagnosticHandler handler(sourceMgr, &context, os);
+  return static_cast<bool>(
+      luisa::ir::parseModule(sourceMgr, &context, /*verifyAfterParse=*/false));
+}
+
+LogicalResult
+luisa::ir::checkBytecodeIsolated(const llvm::MemoryBuffer &buffer,
+                                 const DialectRegistry &registry,
+                                 llvm::raw_ostream &diagnostics) {
+#ifdef LUISA_HAVE_FORK
+  int pipeFds[2];
+  if (pipe(pipeFds) != 0)
+    return success(parseBytecodeHere(buffer, registry, diagnostics));
+  fflush(nullptr);
+  pid_t child = fork();
+  if (child < 0) {
+    close(pipeFds[0]);
+    close(pipeFds[1]);
+    return success(parseBytecodeHere(buffer, registry, diagnostics));
+  }
+  if (child == 0) {
+    // A crash here must end the child quietly; the parent reports it.
+    for (int signal : {SIGSEGV, SIGABRT, SIGBUS, SIGILL, SIGFPE, SIGALRM})
+      std::signal(signal, SIG_DFL);
+    alarm(60); // A reader that hangs is killed too.
+    close(pipeFds[0]);
+    dup2(pipeFds[1], STDERR_FILENO);
+    llvm::raw_fd_ostream os(pipeFds[1], /*shouldClose=*/false);
+    os.SetUnbuffered(); // Keep what was printed before a crash.
+    bool ok = parseBytecodeHere(buffer, registry, os);
+    os.flush();
+    _exit(ok ? 0 : 1);
+  }
+  close(pipeFds[1]);
+  std::string output;
+  char chunk[4096];
+  ssize_t count;
+  while ((count = read(pipeFds[0], chunk, sizeof(chunk))) > 0 ||
+         (count < 0 && errno == EINTR))
+    if (count > 0)
+      output.append(chunk, count);
+  close(pipeFds[0]);
+  int status = 0;
+  while (waitpid(child, &status, 0) < 0 && errno == EINTR) {
+  }
+  if (WIFEXITED(status)) {
+    diagnostics << output;
+    return success(WEXITSTATUS(status) == 0);
+  }
+  // Keep the reader's own diagnostics; drop what the C library printed while
+  // the child went down.
+  SmallVector<StringRef> lines;
+  StringRef(output).split(lines, '\n');
+  for (StringRef line : lines)
+    if (line.contains(": error: ") || line.contains(": note: "))
+      diagnostics << line << "\n";
+  int signal = WIFSIGNALED(status) ? WTERMSIG(status) : 0;
+  diagnostics << buffer.getBufferIdentifier() << ":0:0: error: malformed "
+              << "bytecode: "
+              << (signal == SIGALRM ? "reading it did not finish"
+                                    : "the bytecode reader crashed on it")
+              << " (signal " << signal << ")\n";
+  return failure();
+#else
+  return success(parseBytecodeHere(buffer, registry, diagnostics));
+#endif
+}
+
+LogicalResult luisa::ir::writeModule(ModuleOp module, llvm::raw_ostream &os,
+                                     bool bytecode) {
+  if (bytecode)
+    return writeBytecodeToFile(module, os);
+  module.print(os);
+  return success();
+}
