@@ -45,8 +45,21 @@ target_include_directories(luisa_mlir_headers SYSTEM INTERFACE
   ${LLVM_INCLUDE_DIRS} ${MLIR_INCLUDE_DIRS})
 target_compile_definitions(luisa_mlir_headers INTERFACE ${LLVM_DEFINITIONS})
 
+if(LUISA_BUILD_FUZZERS)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "LUISA_BUILD_FUZZERS needs clang (libFuzzer)")
+  endif()
+  # Instrument all of Luisa's own code for coverage and with AddressSanitizer.
+  add_compile_options(-fsanitize=fuzzer-no-link,address -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address)
+endif()
+
 add_subdirectory(ir)
 add_subdirectory(tools)
+
+if(LUISA_BUILD_FUZZERS)
+  add_subdirectory(test/fuzz)
+endif()
 
 if(LUISA_BUILD_TESTS)
   enable_testing()

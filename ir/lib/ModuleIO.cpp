@@ -35,11 +35,16 @@ constexpr std::ptrdiff_t kMaxBytecodeNestingBytes = 256 * 1024;
 /// or null when it is not reading any.
 thread_local const char *bytecodeReadBase = nullptr;
 
+/// The current stack position. The frame address, not the address of a
+/// local: AddressSanitizer may move locals to a heap-allocated fake stack.
+inline const char *currentStackPosition() {
+  return static_cast<const char *>(__builtin_frame_address(0));
+}
+
 struct BytecodeReadScope {
   BytecodeReadScope() {
-    char marker;
     previous = bytecodeReadBase;
-    bytecodeReadBase = &marker;
+    bytecodeReadBase = currentStackPosition();
   }
   ~BytecodeReadScope() { bytecodeReadBase = previous; }
   const char *previous;
@@ -50,8 +55,7 @@ LogicalResult checkNesting(DialectBytecodeReader &reader, StringRef dialect,
                            T &) {
   if (!bytecodeReadBase)
     return success();
-  char marker;
-  std::ptrdiff_t depth = bytecodeReadBase - &marker;
+  std::ptrdiff_t depth = bytecodeReadBase - currentStackPosition();
   if (depth > kMaxBytecodeNestingBytes)
     return reader.emitError()
            << "malformed bytecode: attribute and type references of dialect '"
@@ -61,6 +65,29 @@ LogicalResult checkNesting(DialectBytecodeReader &reader, StringRef dialect,
 }
 
 } // namespace
+
+std::optional<size_t> luisa::ir::findExcessiveNesting(StringRef text) {
+  unsigned depth = 0;
+  for (size_t i = 0, e = text.size(); i < e; ++i) {
+    char c = text[i];
+    if (c == '"') {
+      for (++i; i < e && text[i] != '"' && text[i] != '\n'; ++i)
+        if (text[i] == '\\')
+          ++i;
+    } else if (c == '-' && i + 1 < e && text[i + 1] == '>') {
+      ++i; // The arrow of a function type closes nothing.
+    } else if (c == '/' && i + 1 < e && text[i + 1] == '/') {
+      while (i < e && text[i] != '\n')
+        ++i;
+    } else if (c == '{' || c == '(' || c == '[' || c == '<') {
+      if (++depth > kMaxTextNesting)
+        return i;
+    } else if ((c == '}' || c == ')' || c == ']' || c == '>') && depth > 0) {
+      --depth;
+    }
+  }
+  return std::nullopt;
+}
 
 bool luisa::ir::isBytecode(StringRef data) {
   return data.starts_with(StringRef("ML\xEFR", 4));
@@ -89,6 +116,20 @@ OwningOpRef<ModuleOp> luisa::ir::parseModule(llvm::SourceMgr &sourceMgr,
       sawError = true;
     return failure(); // Let the enclosing handlers report it.
   });
+
+  if (!isBytecode(buffer->getBuffer())) {
+    if (std::optional<size_t> offset =
+            findExcessiveNesting(buffer->getBuffer())) {
+      llvm::SMLoc loc =
+          llvm::SMLoc::getFromPointer(buffer->getBufferStart() + *offset);
+      auto [line, column] = sourceMgr.getLineAndColumn(loc);
+      emitError(FileLineColLoc::get(context, buffer->getBufferIdentifier(),
+                                    line, column))
+          << "brackets nest deeper than " << kMaxTextNesting
+          << " levels; the input is not a plausible kernel";
+      return {};
+    }
+  }
 
   ParserConfig config(context, verifyAfterParse);
   guardBytecodeReader(config);
@@ -164,7 +205,7 @@ luisa::ir::checkBytecodeIsolated(const llvm::MemoryBuffer &buffer,
   int status = 0;
   while (waitpid(child, &status, 0) < 0 && errno == EINTR) {
   }
-  if (WIFEXITED(status)) {
+  if (WIFEXITED(status) && WEXITSTATUS(status) <= 1) {
     diagnostics << output;
     return success(WEXITSTATUS(status) == 0);
   }
@@ -175,12 +216,16 @@ luisa::ir::checkBytecodeIsolated(const llvm::MemoryBuffer &buffer,
   for (StringRef line : lines)
     if (line.contains(": error: ") || line.contains(": note: "))
       diagnostics << line << "\n";
-  int signal = WIFSIGNALED(status) ? WTERMSIG(status) : 0;
   diagnostics << buffer.getBufferIdentifier() << ":0:0: error: malformed "
-              << "bytecode: "
-              << (signal == SIGALRM ? "reading it did not finish"
-                                    : "the bytecode reader crashed on it")
-              << " (signal " << signal << ")\n";
+              << "bytecode: ";
+  if (WIFSIGNALED(status) && WTERMSIG(status) == SIGALRM)
+    diagnostics << "reading it did not finish\n";
+  else if (WIFSIGNALED(status))
+    diagnostics << "the bytecode reader crashed on it (signal "
+                << WTERMSIG(status) << ")\n";
+  else
+    diagnostics << "the bytecode reader failed abnormally (exit status "
+                << WEXITSTATUS(status) << ")\n";
   return failure();
 #else
   return success(parseBytecodeHere(buffer, registry, diagnostics));

@@ -20,6 +20,7 @@
 #include "mlir/Transforms/Passes.h"
 #include "llvm/Support/InitLLVM.h"
 #include "llvm/Support/MemoryBuffer.h"
+#include "llvm/Support/SourceMgr.h"
 #include "llvm/Support/ToolOutputFile.h"
 
 using namespace mlir;
@@ -44,9 +45,23 @@ int main(int argc, char **argv) {
     llvm::errs() << errorMessage << "\n";
     return 1;
   }
-  if (luisa::ir::isBytecode(input->getBuffer()) &&
-      failed(luisa::ir::checkBytecodeIsolated(*input, registry, llvm::errs())))
+  if (luisa::ir::isBytecode(input->getBuffer())) {
+    if (failed(luisa::ir::checkBytecodeIsolated(*input, registry, llvm::errs())))
+      return 1;
+  } else if (std::optional<size_t> offset =
+                 luisa::ir::findExcessiveNesting(input->getBuffer())) {
+    llvm::SourceMgr sourceMgr;
+    sourceMgr.AddNewSourceBuffer(
+        llvm::MemoryBuffer::getMemBuffer(input->getMemBufferRef(),
+                                         /*RequiresNullTerminator=*/false),
+        llvm::SMLoc());
+    sourceMgr.PrintMessage(
+        llvm::SMLoc::getFromPointer(input->getBufferStart() + *offset),
+        llvm::SourceMgr::DK_Error,
+        "brackets nest deeper than " + llvm::Twine(luisa::ir::kMaxTextNesting) +
+            " levels; the input is not a plausible kernel");
     return 1;
+  }
 
   std::unique_ptr<llvm::ToolOutputFile> output =
       openOutputFile(outputFilename, &errorMessage);

@@ -10,6 +10,8 @@
 #include "mlir/IR/BuiltinOps.h"
 #include "mlir/IR/OwningOpRef.h"
 
+#include <optional>
+
 namespace llvm {
 class SourceMgr;
 class raw_ostream;
@@ -29,6 +31,15 @@ namespace luisa::ir {
 
 /// True when `data` starts with the MLIR bytecode magic ("ML\xEFR").
 bool isBytecode(llvm::StringRef data);
+
+/// How deeply brackets may nest in textual IR that the tools accept.
+constexpr unsigned kMaxTextNesting = 512;
+
+/// The first place where brackets in textual IR nest deeper than
+/// kMaxTextNesting (string literals and comments skipped), or nothing. MLIR's
+/// parser, verifier and printer recurse once per level, so deeper input would
+/// overflow the stack instead of failing with a diagnostic.
+std::optional<size_t> findExcessiveNesting(llvm::StringRef text);
 
 /// Installs the guards `parseModule` relies on into `config`: a bound on how
 /// deeply attribute and type references may nest while bytecode is read.
