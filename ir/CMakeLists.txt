@@ -14,7 +14,7 @@ add_library(LuisaIR
   lib/ModuleIO.cpp
   lib/FunctionVerifier.cpp
 )
-add_dependencies(LuisaIR LuisaIRIncGen)
+add_dependencies(LuisaIR LuisaIRIncGen LuisaIRDocGen)
 target_include_directories(LuisaIR PUBLIC
   ${CMAKE_CURRENT_SOURCE_DIR}/include
   ${CMAKE_CURRENT_BINARY_DIR}/include)

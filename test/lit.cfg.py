@@ -22,4 +22,5 @@ llvm_config.add_tool_substitutions(["luisa-opt"], [config.luisa_tools_dir])
 
 config.substitutions.append(("%python", config.python_executable))
 config.substitutions.append(("%luisa_src_root", config.luisa_src_root))
+config.substitutions.append(("%luisa_obj_root", config.luisa_obj_root))
 config.substitutions.append(("%utils", os.path.join(config.luisa_src_root, "test", "utils")))
