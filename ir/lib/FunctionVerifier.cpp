@@ -100,15 +100,6 @@ LogicalResult luisa::ir::verifyFunctionBody(FunctionOpInterface function,
         failed = true;
       }
     }
-    for (Region &region : op->getRegions())
-      for (Block &block : region)
-        for (BlockArgument argument : block.getArguments())
-          if (!isValueType(argument.getType())) {
-            op->emitOpError() << "region argument #" << argument.getArgNumber()
-                              << " has type " << argument.getType()
-                              << ", which is not a Luisa value type";
-            failed = true;
-          }
   });
   return failure(failed);
 }

@@ -7,6 +7,7 @@
 
 #include "luisa/ir/LuisaOps.h"
 
+#include "mlir/Dialect/LLVMIR/LLVMDialect.h"
 #include "mlir/IR/Builders.h"
 #include "mlir/IR/BuiltinOps.h"
 #include "mlir/IR/Diagnostics.h"
@@ -123,6 +124,46 @@ TEST_F(IRBuilderTest, BreakOutsideALoopIsDiagnosedAtTheBreak) {
   std::string messages = verifyAndCollect(*module);
   EXPECT_NE(messages.find("'luisa.break' op must be nested in a 'luisa.loop', "
                           "'luisa.for' or 'luisa.switch'"),
+            std::string::npos)
+      << messages;
+}
+
+// Only IR built in C++ can end a region with a terminator of another dialect
+// (the parser appends luisa.yield); llvm.unreachable has no parent constraint
+// of its own, so it reaches the structured-region and function-body rules.
+TEST_F(IRBuilderTest, ForeignTerminatorsAreRejected) {
+  context.loadDialect<LLVM::LLVMDialect>();
+  OpBuilder builder(&context);
+  Location loc = builder.getUnknownLoc();
+  OwningOpRef<ModuleOp> module = ModuleOp::create(loc);
+  builder.setInsertionPointToEnd(module->getBody());
+  auto kernel = builder.create<KernelOp>(loc, "k", TypeRange{}, 1);
+  builder.setInsertionPointToEnd(&kernel.getBody().front());
+  Value cond = builder.create<arith::ConstantIntOp>(loc, 1, 1);
+  auto branch = builder.create<IfOp>(loc, cond);
+  Block &thenBlock = branch.getThenRegion().front();
+  thenBlock.getTerminator()->erase();
+  builder.setInsertionPointToEnd(&thenBlock);
+  builder.create<LLVM::UnreachableOp>(loc);
+  builder.setInsertionPointToEnd(&kernel.getBody().front());
+  builder.create<ReturnOp>(loc);
+
+  std::string messages = verifyAndCollect(*module);
+  EXPECT_NE(messages.find("'llvm.unreachable' op cannot end the then region of "
+                          "'luisa.if'; expected 'luisa.yield', 'luisa.break', "
+                          "'luisa.continue', 'luisa.return' or 'luisa.unreachable'"),
+            std::string::npos)
+      << messages;
+
+  // The same terminator ending the kernel body.
+  branch.erase();
+  kernel.getBody().front().getTerminator()->erase();
+  builder.setInsertionPointToEnd(&kernel.getBody().front());
+  builder.create<LLVM::UnreachableOp>(loc);
+  messages = verifyAndCollect(*module);
+  EXPECT_NE(messages.find("'llvm.unreachable' op cannot end the body of "
+                          "'luisa.kernel'; expected 'luisa.return' or "
+                          "'luisa.unreachable'"),
             std::string::npos)
       << messages;
 }

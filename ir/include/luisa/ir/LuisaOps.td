@@ -654,7 +654,9 @@ def Luisa_InsertOp : Luisa_Op<"insert", [
 //===----------------------------------------------------------------------===//
 
 class Luisa_ThreadQueryOp<string mnemonic, string what>
-    : Luisa_Op<mnemonic, [Pure]> {
+    : Luisa_Op<mnemonic, [
+        Pure, DeclareOpInterfaceMethods<OpAsmOpInterface, ["getAsmResultNames"]>
+      ]> {
   let summary = what # " as three unsigned 32-bit integers";
   let description = [{
     Returns }] # what # [{ of the calling thread's dispatch. Unused dimensions
@@ -668,6 +670,12 @@ class Luisa_ThreadQueryOp<string mnemonic, string what>
   }];
   let results = (outs Luisa_UInt3:$result);
   let assemblyFormat = "attr-dict";
+  let extraClassDefinition = [{
+    void $cppClass::getAsmResultNames(
+        ::llvm::function_ref<void(::mlir::Value, ::llvm::StringRef)> setName) {
+      setName(getResult(), "}] # mnemonic # [{");
+    }
+  }];
 }
 
 def Luisa_DispatchIdOp
