@@ -186,6 +186,11 @@ LogicalResult ArrayType::verify(function_ref<InFlightDiagnostic()> emitError,
                        << elementType;
   if (size == 0 || size > std::numeric_limits<uint32_t>::max())
     return emitError() << "array size must be in [1, 2^32), got " << size;
+  // Keeps every layout computation far from 64-bit overflow.
+  uint64_t elementSize = getTypeLayout(elementType)->size;
+  if (elementSize * size > std::numeric_limits<uint32_t>::max())
+    return emitError() << "array of " << size << " elements of " << elementType
+                       << " exceeds 4 GiB";
   return success();
 }
 

@@ -39,7 +39,7 @@ def Luisa_ArrayType : Luisa_Type<"Array", "array"> {
   let summary = "fixed-size array";
   let description = [{
     `N` elements of a value type, laid out contiguously with the element's
-    size as stride.
+    size as stride; 1 <= N < 2^32 and the array occupies at most 4 GiB.
 
     ```mlir
     !luisa.array<vector<3xf32>, 8>
