@@ -54,7 +54,9 @@ if(LUISA_BUILD_FUZZERS)
   add_link_options(-fsanitize=address)
 endif()
 
+add_subdirectory(core)
 add_subdirectory(ir)
+add_subdirectory(frontend-cpp)
 add_subdirectory(tools)
 
 if(LUISA_BUILD_FUZZERS)

@@ -11,10 +11,10 @@ find_program(LUISA_FILECHECK FileCheck PATHS ${LLVM_TOOLS_BINARY_DIR} NO_DEFAULT
 
 configure_file(lit.site.cfg.py.in ${CMAKE_CURRENT_BINARY_DIR}/lit.site.cfg.py @ONLY)
 
-set(LUISA_LIT_DEPENDS luisa-opt)
+set(LUISA_LIT_DEPENDS luisa-opt luisa-dsl-tests)
 
 # Each lit suite is a ctest entry; lit runs its files in parallel itself.
-set(LUISA_LIT_SUITES ir tools)
+set(LUISA_LIT_SUITES ir tools dsl)
 foreach(suite ${LUISA_LIT_SUITES})
   file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/${suite})
   add_test(NAME lit.${suite}
@@ -23,3 +23,4 @@ foreach(suite ${LUISA_LIT_SUITES})
 endforeach()
 
 add_subdirectory(unit)
+add_subdirectory(dsl)

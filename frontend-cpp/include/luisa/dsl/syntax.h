@@ -1,0 +1,13 @@
+//===- syntax.h - everything a kernel author includes -----------*- C++ -*-===//
+//
+// #include <luisa/dsl/syntax.h> and `using namespace luisa::compute;`.
+// No MLIR header is reachable from here (test/dsl/header-hygiene.test).
+//
+//===----------------------------------------------------------------------===//
+
+#pragma once
+
+#include "luisa/dsl/builtin.h"
+#include "luisa/dsl/expr.h"
+#include "luisa/dsl/func.h"
+#include "luisa/dsl/stmt.h"
