@@ -237,13 +237,16 @@ struct FunctionBuilder::Impl {
 
   /// Removes the yields the structured ops' builders put in their regions:
   /// recording appends to the block, and the region is closed later.
-  static void clear_terminator(mlir::Region &region) {
+  void clear_terminator(mlir::Region &region) {
     mlir::Block &block = region.front();
     if (!block.empty() && mlir::isa<ir::YieldOp>(block.back()))
-      block.back().erase();
+      erase(&block.back());
   }
 
   void enter_region(mlir::Region &region, std::optional<Scope> scope) {
+    // The op's builder ended the region with a yield; recording appends to
+    // the block and exit_region() closes it again.
+    clear_terminator(region);
     open_regions.push_back(
         {builder.saveInsertionPoint(), &region.front(), scope.has_value()});
     builder.setInsertionPointToEnd(&region.front());
@@ -1184,8 +1187,6 @@ void *FunctionBuilder::if_begin(const Expression *condition,
   Impl &f = *_impl;
   mlir::Value c = f.read(condition);
   auto op = f.create<ir::IfOp>(c);
-  Impl::clear_terminator(op.getThenRegion());
-  Impl::clear_terminator(op.getElseRegion());
   mark(location);
   return op.getOperation();
 }
@@ -1211,7 +1212,6 @@ void FunctionBuilder::loop(const std::function<void()> &body,
                            SourceLocation location) {
   Impl &f = *_impl;
   auto op = f.create<ir::LoopOp>();
-  Impl::clear_terminator(op.getBody());
   mark(location);
   f.with_region(op.getBody(), Scope::LOOP, body);
 }
@@ -1228,7 +1228,6 @@ void FunctionBuilder::for_(const Expression *begin, const Expression *end,
   auto op = f.create<ir::ForOp>(lb, ub, st, !type->is_signed());
   if (unroll >= 0)
     op.setUnroll(static_cast<uint32_t>(unroll));
-  Impl::clear_terminator(op.getBody());
   mark(location);
   const Expression *iv = f.make_expression(op.getInductionVar(), type, false);
   f.with_region(op.getBody(), Scope::LOOP, [&] { body(iv); });

@@ -33,7 +33,7 @@ concept scalar = std::is_same_v<T, bool> || std::is_same_v<T, byte> ||
                  std::is_same_v<T, ulong> || std::is_same_v<T, half> ||
                  std::is_same_v<T, float> || std::is_same_v<T, double>;
 
-namespace detail {
+namespace vector_detail {
 
 template <typename T, size_t N>
 struct VectorStorage;
@@ -53,16 +53,16 @@ struct alignas(sizeof(T) * 4) VectorStorage<T, 4> {
   T x, y, z, w;
 };
 
-} // namespace detail
+} // namespace vector_detail
 
 /// A host vector of N ∈ {2, 3, 4} scalars.
 template <typename T, size_t N>
   requires scalar<T> && (N >= 2 && N <= 4)
-struct Vector : detail::VectorStorage<T, N> {
+struct Vector : vector_detail::VectorStorage<T, N> {
   using value_type = T;
   static constexpr size_t dimension = N;
 
-  constexpr Vector() noexcept : detail::VectorStorage<T, N>{} {}
+  constexpr Vector() noexcept : vector_detail::VectorStorage<T, N>{} {}
   constexpr explicit Vector(T s) noexcept : Vector() {
     for (size_t i = 0; i < N; ++i)
       (*this)[i] = s;
@@ -70,7 +70,7 @@ struct Vector : detail::VectorStorage<T, N> {
   template <typename... Args>
     requires(sizeof...(Args) == N && (std::is_convertible_v<Args, T> && ...))
   constexpr Vector(Args... args) noexcept
-      : detail::VectorStorage<T, N>{static_cast<T>(args)...} {}
+      : vector_detail::VectorStorage<T, N>{static_cast<T>(args)...} {}
 
   constexpr T &operator[](size_t i) noexcept { return (&this->x)[i]; }
   constexpr const T &operator[](size_t i) const noexcept {

@@ -279,6 +279,16 @@ struct Assignable {
     assign<T>(self().expression(), result.expression(), rhs.location);         \
     return self();                                                             \
   }
+  LUISA_COMPOUND_ASSIGN(+, ADD)
+  LUISA_COMPOUND_ASSIGN(-, SUB)
+  LUISA_COMPOUND_ASSIGN(*, MUL)
+  LUISA_COMPOUND_ASSIGN(/, DIV)
+  LUISA_COMPOUND_ASSIGN(%, MOD)
+  LUISA_COMPOUND_ASSIGN(&, BIT_AND)
+  LUISA_COMPOUND_ASSIGN(|, BIT_OR)
+  LUISA_COMPOUND_ASSIGN(^, BIT_XOR)
+  LUISA_COMPOUND_ASSIGN(<<, SHL)
+  LUISA_COMPOUND_ASSIGN(>>, SHR)
 #undef LUISA_COMPOUND_ASSIGN
 
 private:
