@@ -286,6 +286,14 @@ struct FunctionBuilder::Impl {
     return *switches.back();
   }
 
+  void mark(SourceLocation location) {
+    mlir::Location loc = to_mlir(context, location);
+    for (mlir::Operation *op : pending)
+      op->setLoc(loc);
+    pending.clear();
+    last_location = location;
+  }
+
   /// Erases an op that is still waiting for its location.
   void erase(mlir::Operation *op) {
     op->walk([&](mlir::Operation *nested) {
@@ -310,17 +318,15 @@ struct FunctionBuilder::Impl {
     mlir::Block &entry = function->getRegion(0).front();
     if (entry.empty() ||
         !entry.back().hasTrait<mlir::OpTrait::IsTerminator>()) {
+      mark(last_location);
       builder.setInsertionPointToEnd(&entry);
+      mlir::Location end = to_mlir(context, last_location);
       if (kind == Kind::KERNEL || return_type == nullptr)
-        pending.push_back(builder.create<ir::ReturnOp>(function_location));
+        builder.create<ir::ReturnOp>(end);
       else
         // Falling off the end of a callable that returns a value.
-        pending.push_back(builder.create<ir::UnreachableOp>(
-            function_location, mlir::StringAttr()));
+        builder.create<ir::UnreachableOp>(end, mlir::StringAttr());
     }
-    for (mlir::Operation *op : pending)
-      if (mlir::isa<mlir::UnknownLoc>(op->getLoc()))
-        op->setLoc(function_location);
     pending.clear();
     drop_dead_blocks();
     erase_dead_ops();
@@ -462,19 +468,17 @@ std::shared_ptr<const FunctionDefinition> FunctionBuilder::define(
   return builder._impl->finish();
 }
 
+SourceLocation FunctionBuilder::last_location() const noexcept {
+  return _impl->last_location;
+}
+
 FunctionBuilder::Kind FunctionBuilder::kind() const noexcept {
   return _impl->kind;
 }
 
 std::string_view FunctionBuilder::name() const noexcept { return _impl->name; }
 
-void FunctionBuilder::mark(SourceLocation location) {
-  mlir::Location loc = to_mlir(_impl->context, location);
-  for (mlir::Operation *op : _impl->pending)
-    op->setLoc(loc);
-  _impl->pending.clear();
-  _impl->last_location = location;
-}
+void FunctionBuilder::mark(SourceLocation location) { _impl->mark(location); }
 
 const Type *FunctionBuilder::type_of(const Expression *expression) noexcept {
   return expression->type;

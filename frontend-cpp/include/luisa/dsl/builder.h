@@ -256,6 +256,8 @@ public:
   /// together make up the statement at `location`.
   void mark(SourceLocation location);
 
+  /// The location of the most recent statement.
+  [[nodiscard]] SourceLocation last_location() const noexcept;
   [[nodiscard]] Kind kind() const noexcept;
   [[nodiscard]] std::string_view name() const noexcept;
 

@@ -57,15 +57,30 @@ struct parameter_traits<Var<T> &> {
 /// Makes the object a lambda parameter of type P is initialized from.
 template <typename P>
 struct ArgumentHolder {
-  // By value: an Expr; a Var<T> parameter copies it into a new variable.
+  // A read-only parameter: the argument itself.
   Expr<typename parameter_traits<P>::value> value;
-  explicit ArgumentHolder(const Expression *e) : value{e} {}
+  ArgumentHolder(const Expression *e, SourceLocation) : value{e} {}
   Expr<typename parameter_traits<P>::value> get() const { return value; }
+};
+template <typename T>
+struct ArgumentHolder<Var<T>> {
+  // A by-value Var parameter: a new variable holding the argument, made
+  // where the function is defined and handed over without another copy.
+  const Expression *argument;
+  SourceLocation location;
+  ArgumentHolder(const Expression *e, SourceLocation loc)
+      : argument{e}, location{loc} {}
+  Var<T> get() const { return Var<T>(Expr<T>{argument}, location); }
+};
+template <typename T>
+struct ArgumentHolder<const Var<T> &> : ArgumentHolder<Var<T>> {
+  using ArgumentHolder<Var<T>>::ArgumentHolder;
 };
 template <typename T>
 struct ArgumentHolder<Var<T> &> {
   Var<T> variable;
-  explicit ArgumentHolder(const Expression *e) : variable{Var<T>::alias(e)} {}
+  ArgumentHolder(const Expression *e, SourceLocation)
+      : variable{Var<T>::alias(e)} {}
   Var<T> &get() { return variable; }
 };
 
@@ -132,17 +147,19 @@ record(FunctionBuilder::Kind kind, std::string_view name, uint32_t dimension,
       location, [&](std::span<const Expression *const> args) {
         [&]<size_t... I>(std::index_sequence<I...>) {
           if constexpr (std::is_void_v<Ret>) {
-            invoke_with(def, ArgumentHolder<P>{args[I]}...);
+            invoke_with(def, ArgumentHolder<P>{args[I], location}...);
           } else {
             using Result =
-                decltype(invoke_with(def, ArgumentHolder<P>{args[I]}...));
+                decltype(invoke_with(def, ArgumentHolder<P>{args[I], location}...));
             if constexpr (std::is_void_v<Result>) {
               // The body returns through $return.
-              invoke_with(def, ArgumentHolder<P>{args[I]}...);
+              invoke_with(def, ArgumentHolder<P>{args[I], location}...);
             } else {
-              auto result = invoke_with(def, ArgumentHolder<P>{args[I]}...);
+              auto result = invoke_with(def, ArgumentHolder<P>{args[I], location}...);
               Expr<Ret> value = result;
-              builder()->return_(value.expression(), location);
+              // The return statement is the last one the body recorded.
+              FunctionBuilder *b = builder();
+              b->return_(value.expression(), b->last_location());
             }
           }
         }(std::index_sequence_for<P...>{});

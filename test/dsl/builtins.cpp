@@ -1,0 +1,101 @@
+// RUN: luisa-dsl-tests math | FileCheck %s --check-prefix=MATH
+// RUN: luisa-dsl-tests geometry | FileCheck %s --check-prefix=GEO
+// RUN: luisa-dsl-tests integers | FileCheck %s --check-prefix=INT
+// RUN: luisa-dsl-tests threads_and_hints | FileCheck %s --check-prefix=HINT
+
+#include "dsl_test.h"
+
+using namespace luisa;
+using namespace luisa::compute;
+
+// MATH-LABEL: luisa.callable @math
+// MATH:         math.sin
+// MATH:         math.cos
+// MATH:         math.exp2
+// MATH:         math.log
+// MATH:         math.powf
+// MATH:         math.sqrt
+// MATH:         math.rsqrt
+// MATH:         math.floor
+// MATH:         %[[FL:.*]] = math.floor
+// MATH:         arith.subf %{{.*}}, %[[FL]]
+// MATH:         arith.minnumf
+// MATH:         arith.maxnumf
+// MATH:         luisa.clamp
+// MATH:         luisa.lerp
+// MATH:         math.fma
+// MATH:         luisa.saturate
+// MATH:         math.atan2
+// MATH:         math.absf
+// MATH:         luisa.isnan
+// MATH:         luisa.isinf
+// MATH:         arith.select
+// MATH:         arith.remf
+LUISA_DSL_TEST(math) {
+  Callable c{"math", [](Float x, Float y, Float &r, Bool &b) {
+    r = sin(x) + cos(x) + exp2(x) + log(x) + pow(x, y) + sqrt(x) + rsqrt(x);
+    r += floor(x) + fract(y);
+    r += min(x, y) + max(x, 1.f) + clamp(x, 0.f, 1.f);
+    r += lerp(x, y, 0.5f) + fma(x, y, 1.f) + saturate(x) + atan2(y, x) + abs(x);
+    b = isnan(x) || isinf(y);
+    r = ite(b, x, y);
+    r = fmod(x, y);
+  }};
+  test::print(c);
+}
+
+// GEO-LABEL: luisa.callable @geometry
+// GEO:         luisa.dot %{{.*}}, %{{.*}} : vector<3xf32>
+// GEO:         luisa.cross
+// GEO:         luisa.normalize
+// GEO:         luisa.length
+// GEO:         luisa.reflect
+// GEO:         luisa.faceforward
+// GEO:         vector.reduction <add>
+// GEO:         luisa.any
+// GEO:         luisa.all
+LUISA_DSL_TEST(geometry) {
+  Callable c{"geometry", [](Float3 a, Float3 b, Float &r, Float3 &v, Bool &t) {
+    r = dot(a, b);
+    v = normalize(cross(a, b));
+    r += length(v);
+    v = faceforward(reflect(a, v), a, b);
+    r += reduce_sum(v);
+    t = any(a > b) && all(a != b);
+  }};
+  test::print(c);
+}
+
+// INT-LABEL: luisa.callable @integers
+// INT:         math.ctpop
+// INT:         math.ctlz
+// INT:         math.cttz
+// INT:         arith.minui
+// INT:         arith.maxsi
+// INT:         math.absi
+LUISA_DSL_TEST(integers) {
+  Callable c{"integers", [](UInt u, Int i, UInt &r, Int &s) {
+    r = popcount(u) + clz(u) + ctz(u) + min(u, 7u);
+    s = max(i, 0) + abs(i);
+  }};
+  test::print(c);
+}
+
+// HINT-LABEL: luisa.kernel @threads_and_hints
+// HINT:         luisa.thread_id
+// HINT:         luisa.block_id
+// HINT:         luisa.block_size
+// HINT:         luisa.assume %{{.*}}
+// HINT:         luisa.barrier
+// HINT:         luisa.unreachable
+LUISA_DSL_TEST(threads_and_hints) {
+  Kernel3D k{"threads_and_hints", [](UInt n) {
+    UInt3 t = thread_id() + block_id() * block_size();
+    assume(t.x < n);
+    barrier();
+    $if (t.y > n) {
+      unreachable();
+    };
+  }};
+  test::print(k);
+}
