@@ -18,6 +18,7 @@
 #include "mlir/IR/Verifier.h"
 #include "mlir/Interfaces/SideEffectInterfaces.h"
 #include "mlir/Transforms/RegionUtils.h"
+#include "llvm/ADT/DenseSet.h"
 #include "llvm/ADT/SmallPtrSet.h"
 #include "llvm/Support/raw_ostream.h"
 
@@ -165,6 +166,7 @@ struct FunctionBuilder::Impl {
   mlir::OpBuilder builder;
   mlir::Location function_location;
   std::deque<Expression> expressions;
+  llvm::DenseSet<const Expression *> owned;
   std::vector<mlir::Operation *> pending;
   std::vector<Scope> scopes;
   std::vector<std::unique_ptr<mlir::Block>> dead_blocks;
@@ -211,13 +213,16 @@ struct FunctionBuilder::Impl {
   const Expression *make_expression(mlir::Value value, const Type *type,
                                     bool lvalue) {
     expressions.push_back(Expression{value, type, lvalue, this});
+    owned.insert(&expressions.back());
     return &expressions.back();
   }
 
+  /// Checks that `e` is an expression of this function. Looked up, not
+  /// dereferenced: an expression of a finished recording is freed.
   void check(const Expression *e) {
     if (e == nullptr)
       fail(last_location, "a null expression was recorded");
-    if (e->owner != this)
+    if (!owned.contains(e))
       fail(last_location,
            "a value of another kernel or callable is used in @" + name +
                "; pass it as an argument instead of capturing it");
@@ -1295,9 +1300,14 @@ void FunctionBuilder::switch_end(std::string_view interface) {
        llvm::make_early_inc_range(llvm::reverse(*state->body)))
     if (mlir::isOpTriviallyDead(&op))
       f.erase(&op);
-  if (!state->body->empty())
-    fail(f.last_location,
-         "statements in a $switch must be inside a $case or $default");
+  if (!state->body->empty()) {
+    // Report the first stray statement where it is.
+    std::string where = format_location(f.last_location);
+    if (auto loc = mlir::dyn_cast<mlir::FileLineColLoc>(state->body->front().getLoc()))
+      where = loc.getFilename().str() + ":" + std::to_string(loc.getLine());
+    throw DslError(where + ": statements in a $switch must be inside a $case "
+                           "or $default");
+  }
   f.builder.restoreInsertionPoint(state->insertion);
   auto op = f.create<ir::SwitchOp>(state->value->value, state->cases, interface);
   f.pending.pop_back(); // It has its location already.

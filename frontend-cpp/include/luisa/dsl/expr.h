@@ -203,15 +203,15 @@ struct Expr<T> {
   using value_type = T;
   explicit Expr(const detail::Expression *expression) noexcept
       : _expression{expression} {}
-  Expr(T value) noexcept : _expression{detail::literal(value)} {}
+  Expr(T value) : _expression{detail::literal(value)} {}
   template <typename U>
     requires(!std::is_same_v<U, T> && detail::host_scalar_convertible<U, T>)
-  Expr(U value) noexcept : Expr(static_cast<T>(value)) {}
+  Expr(U value) : Expr(static_cast<T>(value)) {}
   /// An explicit conversion between DSL scalars, as static_cast would.
   template <typename U>
     requires(!std::is_same_v<expr_value_t<U>, T> && dsl_value<U> &&
              scalar<expr_value_t<U>>)
-  explicit Expr(const U &other) noexcept
+  explicit Expr(const U &other)
       : _expression{detail::builder()->cast(Type::of<T>(), other.expression())} {}
   Expr(const Expr &) = default;
   Expr &operator=(const Expr &) = delete;
@@ -464,14 +464,13 @@ template <typename T, size_t N>
 struct Expr<Vector<T, N>> : detail::VectorValue<T, N, false> {
   explicit Expr(const detail::Expression *e) noexcept
       : detail::VectorValue<T, N, false>{e} {}
-  Expr(const Vector<T, N> &value) noexcept
-      : Expr(detail::literal(value)) {}
+  Expr(const Vector<T, N> &value) : Expr(detail::literal(value)) {}
   /// An explicit element-wise conversion between DSL vectors.
   template <typename U>
     requires(dsl_value<U> && is_vector_v<expr_value_t<U>> &&
              expr_value_t<U>::dimension == N &&
              !std::is_same_v<expr_value_t<U>, Vector<T, N>>)
-  explicit Expr(const U &other) noexcept
+  explicit Expr(const U &other)
       : Expr(detail::builder()->cast(Type::of<Vector<T, N>>(),
                                      other.expression())) {}
   Expr(const Expr &) = default;
@@ -536,7 +535,7 @@ template <size_t N>
 struct Expr<Matrix<N>> : detail::MatrixValue<N, false> {
   explicit Expr(const detail::Expression *e) noexcept
       : detail::MatrixValue<N, false>{e} {}
-  Expr(const Matrix<N> &value) noexcept : Expr(detail::literal(value)) {}
+  Expr(const Matrix<N> &value) : Expr(detail::literal(value)) {}
   Expr(const Expr &) = default;
   Expr &operator=(const Expr &) = delete;
 };
