@@ -11,3 +11,4 @@
 #include "luisa/dsl/expr.h"
 #include "luisa/dsl/func.h"
 #include "luisa/dsl/stmt.h"
+#include "luisa/dsl/struct.h"
