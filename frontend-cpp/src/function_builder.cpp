@@ -1137,6 +1137,60 @@ const Expression *FunctionBuilder::call(const Type *type, CallOp op,
   case CallOp::INVERSE:
     result = f.create<ir::InverseOp>(args[0]);
     break;
+  case CallOp::BUFFER_READ:
+    result = f.create<ir::BufferReadOp>(f.mlir_type(type), args[0], args[1]);
+    break;
+  case CallOp::BUFFER_WRITE:
+    f.create<ir::BufferWriteOp>(args[0], args[1], args[2]);
+    return nullptr;
+  case CallOp::BUFFER_SIZE:
+    result = f.create<ir::BufferSizeOp>(args[0]);
+    break;
+  case CallOp::ATOMIC_COMPARE_EXCHANGE:
+    result = f.create<ir::AtomicCompareExchangeOp>(args[0], args[1], args[2],
+                                                   args[3]);
+    break;
+  case CallOp::ATOMIC_EXCHANGE:
+  case CallOp::ATOMIC_FETCH_ADD:
+  case CallOp::ATOMIC_FETCH_SUB:
+  case CallOp::ATOMIC_FETCH_AND:
+  case CallOp::ATOMIC_FETCH_OR:
+  case CallOp::ATOMIC_FETCH_XOR:
+  case CallOp::ATOMIC_FETCH_MIN:
+  case CallOp::ATOMIC_FETCH_MAX: {
+    bool is_unsigned = type->is_integral() && !type->is_signed();
+    ir::AtomicKind kind = [&] {
+      switch (op) {
+      case CallOp::ATOMIC_EXCHANGE:
+        return ir::AtomicKind::Exchange;
+      case CallOp::ATOMIC_FETCH_ADD:
+        return ir::AtomicKind::Add;
+      case CallOp::ATOMIC_FETCH_SUB:
+        return ir::AtomicKind::Sub;
+      case CallOp::ATOMIC_FETCH_AND:
+        return ir::AtomicKind::And;
+      case CallOp::ATOMIC_FETCH_OR:
+        return ir::AtomicKind::Or;
+      case CallOp::ATOMIC_FETCH_XOR:
+        return ir::AtomicKind::Xor;
+      case CallOp::ATOMIC_FETCH_MIN:
+        return is_unsigned ? ir::AtomicKind::UMin : ir::AtomicKind::Min;
+      default:
+        return is_unsigned ? ir::AtomicKind::UMax : ir::AtomicKind::Max;
+      }
+    }();
+    result = f.create<ir::AtomicOp>(kind, args[0], args[1], args[2]);
+    break;
+  }
+  case CallOp::IMAGE_READ:
+    result = f.create<ir::ImageReadOp>(f.mlir_type(type), args[0], args[1]);
+    break;
+  case CallOp::IMAGE_WRITE:
+    f.create<ir::ImageWriteOp>(args[0], args[1], args[2]);
+    return nullptr;
+  case CallOp::IMAGE_SIZE:
+    result = f.create<ir::ImageSizeOp>(f.mlir_type(type), args[0]);
+    break;
   case CallOp::ASSUME:
     f.create<ir::AssumeOp>(args[0], mlir::StringAttr());
     return nullptr;

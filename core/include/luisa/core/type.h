@@ -11,6 +11,7 @@
 #pragma once
 
 #include "luisa/core/basic_types.h"
+#include "luisa/core/resource_types.h"
 
 #include <array>
 #include <cstddef>
@@ -180,6 +181,46 @@ template <typename T, size_t N>
 struct TypeOf<std::array<T, N>> {
   static const Type *get() noexcept {
     static const Type *type = Type::array(TypeOf<T>::get(), N);
+    return type;
+  }
+};
+
+template <typename T>
+struct TypeOf<Buffer<T>> {
+  static const Type *get() noexcept {
+    static const Type *type = Type::buffer(TypeOf<T>::get());
+    return type;
+  }
+};
+
+template <typename T>
+struct TypeOf<Image<T>> {
+  static const Type *get() noexcept {
+    static const Type *type = Type::image(TypeOf<T>::get());
+    return type;
+  }
+};
+
+template <typename T>
+struct TypeOf<Volume<T>> {
+  static const Type *get() noexcept {
+    static const Type *type = Type::volume(TypeOf<T>::get());
+    return type;
+  }
+};
+
+template <>
+struct TypeOf<BindlessArray> {
+  static const Type *get() noexcept {
+    static const Type *type = Type::bindless_array();
+    return type;
+  }
+};
+
+template <>
+struct TypeOf<Accel> {
+  static const Type *get() noexcept {
+    static const Type *type = Type::accel();
     return type;
   }
 };

@@ -73,6 +73,19 @@ struct is_std_array<std::array<T, N>> : std::true_type {};
 template <typename T>
 concept reflected_struct = requires { struct_reflection<T>::name; };
 
+template <typename T>
+inline constexpr bool is_resource_tag_v = false;
+template <typename T>
+inline constexpr bool is_resource_tag_v<Buffer<T>> = true;
+template <typename T>
+inline constexpr bool is_resource_tag_v<Image<T>> = true;
+template <typename T>
+inline constexpr bool is_resource_tag_v<Volume<T>> = true;
+template <>
+inline constexpr bool is_resource_tag_v<BindlessArray> = true;
+template <>
+inline constexpr bool is_resource_tag_v<Accel> = true;
+
 } // namespace detail
 
 /// The value type of a DSL value or of a host value.
@@ -623,6 +636,8 @@ struct Ref<std::array<T, N>>
 // ---------------------------------------------------------------------------
 
 /// Declares a variable of the kernel. Copying a Var declares another one.
+/// (Resource parameters, Var<Buffer<T>> and friends, are specialized in
+/// resource.h.)
 template <typename T>
 struct Var : Ref<T> {
   static_assert(value_type<T>, "Var<T> needs a value type of the kernel "

@@ -10,5 +10,6 @@
 #include "luisa/dsl/builtin.h"
 #include "luisa/dsl/expr.h"
 #include "luisa/dsl/func.h"
+#include "luisa/dsl/resource.h"
 #include "luisa/dsl/stmt.h"
 #include "luisa/dsl/struct.h"

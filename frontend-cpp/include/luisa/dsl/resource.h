@@ -1,0 +1,204 @@
+//===- resource.h - buffers and images in kernels ---------------*- C++ -*-===//
+//
+// Kernel and callable parameters of resource type: BufferVar<T>,
+// ImageVar<T> (T = float, int or uint), VolumeVar<T>. They are handles:
+// copying one copies the handle, and they cannot be assigned. Binding the
+// runtime's resources to them (and capturing resources in lambdas) comes
+// with the runtime.
+//
+//   Kernel1D scale = [](BufferVar<float> buf, Float k) {
+//     UInt i = dispatch_id().x;
+//     buf.write(i, buf.read(i) * k);
+//   };
+//
+//===----------------------------------------------------------------------===//
+
+#pragma once
+
+#include "luisa/dsl/builtin.h"
+
+namespace luisa::compute {
+
+namespace detail {
+
+template <typename T>
+concept index_like = std::is_integral_v<expr_value_t<T>> && expr_like<T>;
+
+/// `buffer.atomic(i)`: read-modify-write of one element, each returning the
+/// old value.
+template <typename T>
+class AtomicRef {
+public:
+  AtomicRef(const Expression *buffer, const Expression *index) noexcept
+      : _buffer{buffer}, _index{index} {}
+
+#define LUISA_DSL_ATOMIC(name, op)                                             \
+  template <typename V>                                                        \
+    requires std::convertible_to<V, Expr<T>>                                   \
+  Expr<T> name(const V &value,                                                 \
+               SourceLocation location = SourceLocation::current()) const {    \
+    return call<T>(CallOp::op, location, _buffer, _index,                      \
+                   Expr<T>(value).expression());                               \
+  }
+  LUISA_DSL_ATOMIC(exchange, ATOMIC_EXCHANGE)
+  LUISA_DSL_ATOMIC(fetch_add, ATOMIC_FETCH_ADD)
+  LUISA_DSL_ATOMIC(fetch_sub, ATOMIC_FETCH_SUB)
+  LUISA_DSL_ATOMIC(fetch_min, ATOMIC_FETCH_MIN)
+  LUISA_DSL_ATOMIC(fetch_max, ATOMIC_FETCH_MAX)
+#undef LUISA_DSL_ATOMIC
+#define LUISA_DSL_ATOMIC_BITWISE(name, op)                                     \
+  template <typename V>                                                        \
+    requires(std::convertible_to<V, Expr<T>> && std::is_integral_v<T>)         \
+  Expr<T> name(const V &value,                                                 \
+               SourceLocation location = SourceLocation::current()) const {    \
+    return call<T>(CallOp::op, location, _buffer, _index,                      \
+                   Expr<T>(value).expression());                               \
+  }
+  LUISA_DSL_ATOMIC_BITWISE(fetch_and, ATOMIC_FETCH_AND)
+  LUISA_DSL_ATOMIC_BITWISE(fetch_or, ATOMIC_FETCH_OR)
+  LUISA_DSL_ATOMIC_BITWISE(fetch_xor, ATOMIC_FETCH_XOR)
+#undef LUISA_DSL_ATOMIC_BITWISE
+
+  /// Stores `desired` if the element equals `expected` (bitwise); returns the
+  /// old element.
+  template <typename E, typename D>
+    requires(std::convertible_to<E, Expr<T>> && std::convertible_to<D, Expr<T>>)
+  Expr<T> compare_exchange(const E &expected, const D &desired,
+                           SourceLocation location = SourceLocation::current()) const {
+    return call<T>(CallOp::ATOMIC_COMPARE_EXCHANGE, location, _buffer, _index,
+                   Expr<T>(expected).expression(), Expr<T>(desired).expression());
+  }
+
+private:
+  const Expression *_buffer;
+  const Expression *_index;
+};
+
+} // namespace detail
+
+template <typename T>
+struct Expr<Buffer<T>> {
+  using value_type = Buffer<T>;
+  explicit Expr(const detail::Expression *e) noexcept : _expression{e} {}
+  Expr(const Expr &) = default;
+  Expr &operator=(const Expr &) = delete;
+  [[nodiscard]] const detail::Expression *expression() const noexcept {
+    return _expression;
+  }
+
+  template <typename I>
+    requires detail::index_like<I>
+  [[nodiscard]] Expr<T> read(const I &index,
+                             SourceLocation location = SourceLocation::current()) const {
+    return detail::call<T>(detail::CallOp::BUFFER_READ, location, _expression,
+                           detail::convert<uint>(index));
+  }
+  template <typename I, typename V>
+    requires(detail::index_like<I> && std::convertible_to<V, Expr<T>>)
+  void write(const I &index, const V &value,
+             SourceLocation location = SourceLocation::current()) const {
+    const detail::Expression *args[] = {_expression, detail::convert<uint>(index),
+                                        Expr<T>(value).expression()};
+    detail::call_void(detail::CallOp::BUFFER_WRITE, location, args);
+  }
+  /// The element count, as an unsigned 32-bit integer.
+  [[nodiscard]] Expr<uint> size(SourceLocation location = SourceLocation::current()) const {
+    return detail::call<uint>(detail::CallOp::BUFFER_SIZE, location, _expression);
+  }
+  template <typename I>
+    requires(detail::index_like<I> &&
+             (std::is_same_v<T, int> || std::is_same_v<T, uint> ||
+              std::is_same_v<T, slong> || std::is_same_v<T, ulong> ||
+              std::is_same_v<T, float>))
+  [[nodiscard]] detail::AtomicRef<T> atomic(const I &index) const {
+    return detail::AtomicRef<T>{_expression, detail::convert<uint>(index)};
+  }
+
+private:
+  const detail::Expression *_expression;
+};
+
+namespace detail {
+
+template <typename T, uint32_t D>
+struct ImageExpr {
+  using texel_type = Vector<std::conditional_t<std::is_same_v<T, float>, float,
+                                               std::conditional_t<std::is_same_v<T, int>, int, uint>>,
+                            4>;
+  using coord_type = Vector<uint, D>;
+  explicit ImageExpr(const Expression *e) noexcept : _expression{e} {}
+  [[nodiscard]] const Expression *expression() const noexcept {
+    return _expression;
+  }
+  /// The texel at integer coordinates.
+  template <typename C>
+    requires(expr_like<C> && is_vector_v<expr_value_t<C>> &&
+             expr_value_t<C>::dimension == D &&
+             std::is_integral_v<typename expr_value_t<C>::value_type>)
+  [[nodiscard]] Expr<texel_type> read(const C &coord,
+                                      SourceLocation location = SourceLocation::current()) const {
+    return call<texel_type>(CallOp::IMAGE_READ, location, _expression,
+                            convert<coord_type>(coord));
+  }
+  template <typename C, typename V>
+    requires(expr_like<C> && is_vector_v<expr_value_t<C>> &&
+             expr_value_t<C>::dimension == D &&
+             std::is_integral_v<typename expr_value_t<C>::value_type> &&
+             std::convertible_to<V, Expr<texel_type>>)
+  void write(const C &coord, const V &texel,
+             SourceLocation location = SourceLocation::current()) const {
+    const Expression *args[] = {_expression, convert<coord_type>(coord),
+                                Expr<texel_type>(texel).expression()};
+    call_void(CallOp::IMAGE_WRITE, location, args);
+  }
+  [[nodiscard]] Expr<coord_type> size(SourceLocation location = SourceLocation::current()) const {
+    return call<coord_type>(CallOp::IMAGE_SIZE, location, _expression);
+  }
+
+private:
+  const Expression *_expression;
+};
+
+} // namespace detail
+
+template <typename T>
+struct Expr<Image<T>> : detail::ImageExpr<T, 2> {
+  using value_type = Image<T>;
+  using detail::ImageExpr<T, 2>::ImageExpr;
+  Expr(const Expr &) = default;
+  Expr &operator=(const Expr &) = delete;
+};
+
+template <typename T>
+struct Expr<Volume<T>> : detail::ImageExpr<T, 3> {
+  using value_type = Volume<T>;
+  using detail::ImageExpr<T, 3>::ImageExpr;
+  Expr(const Expr &) = default;
+  Expr &operator=(const Expr &) = delete;
+};
+
+/// Resource parameters are handles: Var<Buffer<T>> is the handle itself.
+template <typename T>
+  requires(detail::is_resource_tag_v<T>)
+struct Var<T> : Expr<T> {
+  using Expr<T>::Expr;
+  Var(const Expr<T> &e, SourceLocation = SourceLocation::current())
+      : Expr<T>{e} {}
+  Var(const Var &) = default;
+  Var &operator=(const Var &) = delete;
+};
+
+template <typename T>
+using BufferVar = Var<Buffer<T>>;
+template <typename T>
+using ImageVar = Var<Image<T>>;
+template <typename T>
+using VolumeVar = Var<Volume<T>>;
+using BufferFloat = BufferVar<float>;
+using BufferInt = BufferVar<int>;
+using BufferUInt = BufferVar<uint>;
+using ImageFloat = ImageVar<float>;
+using ImageInt = ImageVar<int>;
+using ImageUInt = ImageVar<uint>;
+
+} // namespace luisa::compute
