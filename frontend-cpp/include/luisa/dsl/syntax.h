@@ -10,6 +10,7 @@
 #include "luisa/dsl/builtin.h"
 #include "luisa/dsl/expr.h"
 #include "luisa/dsl/func.h"
+#include "luisa/dsl/polymorphic.h"
 #include "luisa/dsl/resource.h"
 #include "luisa/dsl/stmt.h"
 #include "luisa/dsl/struct.h"
