@@ -21,6 +21,8 @@ llvm_config.use_default_substitutions()
 llvm_config.add_tool_substitutions(["luisa-opt", "luisa-dsl-tests"], [config.luisa_tools_dir])
 
 config.substitutions.append(("%python", config.python_executable))
+config.substitutions.append(("%cxx", config.cxx_compiler))
+config.substitutions.append(("%dsl_flags", config.dsl_flags))
 config.substitutions.append(("%luisa_src_root", config.luisa_src_root))
 config.substitutions.append(("%luisa_obj_root", config.luisa_obj_root))
 config.substitutions.append(("%utils", os.path.join(config.luisa_src_root, "test", "utils")))

@@ -7,3 +7,7 @@ add_executable(luisa-ir-unittests
 )
 target_link_libraries(luisa-ir-unittests PRIVATE LuisaIR luisa_compile_options GTest::gtest_main)
 gtest_discover_tests(luisa-ir-unittests PROPERTIES LABELS unit)
+
+add_executable(luisa-dsl-unittests DSLRecordingTest.cpp)
+target_link_libraries(luisa-dsl-unittests PRIVATE LuisaDSL luisa_compile_options GTest::gtest_main)
+gtest_discover_tests(luisa-dsl-unittests PROPERTIES LABELS unit)
