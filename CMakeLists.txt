@@ -13,6 +13,7 @@ endif()
 option(LUISA_ENABLE_ASSERTIONS "Keep assert() in Luisa's own code in optimized builds" ON)
 option(LUISA_BUILD_TESTS "Build the unit tests and configure the lit suites" ON)
 option(LUISA_BUILD_FUZZERS "Build the libFuzzer targets (needs clang)" OFF)
+option(LUISA_BUILD_BENCHMARKS "Build the benchmarks in bench/ (never run by the tests)" ON)
 option(LUISA_WARNINGS_AS_ERRORS "Treat compiler warnings as errors" OFF)
 
 # ---- LLVM / MLIR 19 -----------------------------------------------------------------
@@ -58,6 +59,10 @@ add_subdirectory(core)
 add_subdirectory(ir)
 add_subdirectory(frontend-cpp)
 add_subdirectory(tools)
+add_subdirectory(examples)
+if(LUISA_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()
 
 if(LUISA_BUILD_FUZZERS)
   add_subdirectory(test/fuzz)

@@ -7,7 +7,7 @@ packages=(
   # Compiler toolchain and build.
   clang-19 lld-19 llvm-19-dev llvm-19-tools libclang-rt-19-dev
   libmlir-19-dev mlir-19-tools
-  cmake ninja-build ccache make python3 libzstd-dev
+  cmake ninja-build ccache make python3 libzstd-dev bc
   # SPIR-V and Vulkan.
   spirv-tools spirv-headers glslang-dev glslang-tools
   libvulkan-dev mesa-vulkan-drivers

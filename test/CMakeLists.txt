@@ -11,7 +11,6 @@ find_program(LUISA_FILECHECK FileCheck PATHS ${LLVM_TOOLS_BINARY_DIR} NO_DEFAULT
 
 configure_file(lit.site.cfg.py.in ${CMAKE_CURRENT_BINARY_DIR}/lit.site.cfg.py @ONLY)
 
-set(LUISA_LIT_DEPENDS luisa-opt luisa-dsl-tests)
 
 # Each lit suite is a ctest entry; lit runs its files in parallel itself.
 set(LUISA_LIT_SUITES ir tools dsl)

@@ -18,7 +18,7 @@ config.excludes = ["Inputs", "utils", "unit", "CMakeLists.txt", "README.md",
 llvm_config.with_environment("PATH", config.llvm_tools_dir, append_path=True)
 llvm_config.use_default_substitutions()
 
-llvm_config.add_tool_substitutions(["luisa-opt", "luisa-dsl-tests"], [config.luisa_tools_dir])
+llvm_config.add_tool_substitutions(["luisa-opt", "luisa-dsl-tests", "luisa-example-gradient"], [config.luisa_tools_dir])
 
 config.substitutions.append(("%python", config.python_executable))
 config.substitutions.append(("%cxx", config.cxx_compiler))

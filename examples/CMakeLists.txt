@@ -1,0 +1,2 @@
+add_executable(luisa-example-gradient gradient.cpp)
+target_link_libraries(luisa-example-gradient PRIVATE LuisaDSL luisa_compile_options)
