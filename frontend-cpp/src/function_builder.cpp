@@ -180,6 +180,22 @@ struct FunctionBuilder::Impl {
   std::vector<OpenRegion> open_regions;
   SourceLocation last_location;
 
+  /// After a DslError the recording is abandoned with detached blocks still
+  /// around; cut their links to the module before anything is destroyed.
+  ~Impl() {
+    for (auto &block : dead_blocks)
+      block->dropAllReferences();
+    for (auto &state : switches) {
+      state->body->dropAllReferences();
+      for (auto &region : state->case_regions)
+        region->dropAllReferences();
+      if (state->default_region)
+        state->default_region->dropAllReferences();
+    }
+    if (module)
+      module->getBodyRegion().dropAllReferences();
+  }
+
   Impl(Kind kind, std::string name, const Type *return_type,
        SourceLocation location)
       : kind(kind), name(std::move(name)), return_type(return_type),
