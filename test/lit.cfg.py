@@ -17,6 +17,8 @@ config.excludes = ["Inputs", "utils", "unit", "CMakeLists.txt", "README.md",
 # FileCheck, not, count and split-file come from LLVM 19.
 llvm_config.with_environment("PATH", config.llvm_tools_dir, append_path=True)
 llvm_config.use_default_substitutions()
+# mlir-opt (LLVM 19) writes test inputs our own tools refuse to.
+config.substitutions.append(("mlir-opt", os.path.join(config.llvm_tools_dir, "mlir-opt")))
 
 llvm_config.add_tool_substitutions(["luisa-opt", "luisa-dsl-tests", "luisa-example-gradient"], [config.luisa_tools_dir])
 

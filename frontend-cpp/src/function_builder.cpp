@@ -31,12 +31,15 @@ namespace ir = luisa::ir;
 
 namespace luisa::compute::detail {
 
+/// What a handle names. Handles are not pointers to these: a handle is the
+/// recording's serial number and the expression's index, so a handle of a
+/// finished recording can be recognised without touching freed memory and
+/// can never alias an expression of a later one.
 class Expression {
 public:
   mlir::Value value; // the value, or the address of an lvalue
   const Type *type;
   bool lvalue;
-  const void *owner; // the FunctionBuilder::Impl that made it
 };
 
 class FunctionDefinition {
@@ -139,7 +142,7 @@ mlir::Type to_mlir(mlir::MLIRContext *context, const Type *type) {
 
 /// What kind of statement encloses the insertion point; break and continue
 /// look for the innermost loop or switch.
-enum class Scope : uint8_t { IF, LOOP, SWITCH };
+enum class Scope : uint8_t { IF, LOOP, SWITCH, OPAQUE };
 
 struct SwitchState {
   const Expression *value;
@@ -153,6 +156,7 @@ struct SwitchState {
 
 thread_local std::vector<FunctionBuilder *> builder_stack;
 std::atomic<uint64_t> function_counter{0};
+std::atomic<uint32_t> recording_serial{1};
 
 } // namespace
 
@@ -165,13 +169,13 @@ struct FunctionBuilder::Impl {
   mlir::Operation *function = nullptr;
   mlir::OpBuilder builder;
   mlir::Location function_location;
+  uint32_t serial = recording_serial.fetch_add(1);
   std::deque<Expression> expressions;
-  llvm::DenseSet<const Expression *> owned;
   std::vector<mlir::Operation *> pending;
   std::vector<Scope> scopes;
   std::vector<std::unique_ptr<mlir::Block>> dead_blocks;
   std::vector<std::unique_ptr<SwitchState>> switches;
-  std::vector<const FunctionDefinition *> callees;
+  std::vector<std::shared_ptr<const FunctionDefinition>> callees;
   struct OpenRegion {
     mlir::OpBuilder::InsertPoint saved;
     mlir::Block *block;
@@ -228,28 +232,34 @@ struct FunctionBuilder::Impl {
 
   const Expression *make_expression(mlir::Value value, const Type *type,
                                     bool lvalue) {
-    expressions.push_back(Expression{value, type, lvalue, this});
-    owned.insert(&expressions.back());
-    return &expressions.back();
+    uint64_t index = expressions.size();
+    if (index > UINT32_MAX)
+      fail(last_location, "@" + name + " has more than 2^32 expressions");
+    expressions.push_back(Expression{value, type, lvalue});
+    return reinterpret_cast<const Expression *>(
+        (static_cast<uintptr_t>(serial) << 32) | static_cast<uintptr_t>(index));
   }
 
-  /// Checks that `e` is an expression of this function. Looked up, not
-  /// dereferenced: an expression of a finished recording is freed.
-  void check(const Expression *e) {
-    if (e == nullptr)
+  /// What `handle` names, after checking that it is an expression of this
+  /// recording.
+  const Expression &resolve(const Expression *handle) {
+    if (handle == nullptr)
       fail(last_location, "a null expression was recorded");
-    if (!owned.contains(e))
+    auto bits = reinterpret_cast<uintptr_t>(handle);
+    uint64_t index = bits & 0xffffffffu;
+    if ((bits >> 32) != serial || index >= expressions.size())
       fail(last_location,
            "a value of another kernel or callable is used in @" + name +
                "; pass it as an argument instead of capturing it");
+    return expressions[index];
   }
 
   /// The value of an expression, loading it when it is an lvalue.
-  mlir::Value read(const Expression *e) {
-    check(e);
-    if (!e->lvalue)
-      return e->value;
-    return create<ir::LoadOp>(e->value).getResult();
+  mlir::Value read(const Expression *handle) {
+    const Expression &e = resolve(handle);
+    if (!e.lvalue)
+      return e.value;
+    return create<ir::LoadOp>(e.value).getResult();
   }
 
   mlir::Type mlir_type(const Type *type) { return to_mlir(context, type); }
@@ -325,13 +335,20 @@ struct FunctionBuilder::Impl {
     op->erase();
   }
 
+  /// Whether a loop or switch of `kinds` encloses the insertion point
+  /// without an opaque scope in between.
   bool inside(std::initializer_list<Scope> kinds) const {
-    for (Scope s : scopes)
+    for (Scope s : llvm::reverse(scopes)) {
+      if (s == Scope::OPAQUE)
+        return false;
       for (Scope k : kinds)
         if (s == k)
           return true;
+    }
     return false;
   }
+
+  std::vector<std::string> opaque_names;
 
   // -- Closing ---------------------------------------------------------------
 
@@ -361,20 +378,28 @@ struct FunctionBuilder::Impl {
     return definition;
   }
 
+  /// True when `op` is (nested in) unreachable code.
+  bool is_dead(mlir::Operation *op) const {
+    while (mlir::Operation *parent = op->getParentOp())
+      op = parent;
+    for (const auto &block : dead_blocks)
+      if (op->getBlock() == block.get())
+        return true;
+    return false;
+  }
+
   void drop_dead_blocks() {
-    for (auto &block : dead_blocks) {
-      for (mlir::Operation &op : *block)
-        for (mlir::Value result : op.getResults())
+    for (auto &block : dead_blocks)
+      block->walk([&](mlir::Operation *op) {
+        for (mlir::Value result : op->getResults())
           for (mlir::Operation *user : result.getUsers())
-            if (user->getBlock() != block.get() &&
-                !block->findAncestorOpInBlock(*user))
+            if (!is_dead(user))
               fail(last_location,
                    "a value computed after $break, $continue or $return is "
                    "used where that code never runs");
-      block->dropAllDefinedValueUses();
+      });
+    for (auto &block : dead_blocks)
       block->dropAllReferences();
-      block->clear();
-    }
     dead_blocks.clear();
   }
 
@@ -501,14 +526,6 @@ std::string_view FunctionBuilder::name() const noexcept { return _impl->name; }
 
 void FunctionBuilder::mark(SourceLocation location) { _impl->mark(location); }
 
-const Type *FunctionBuilder::type_of(const Expression *expression) noexcept {
-  return expression->type;
-}
-
-bool FunctionBuilder::is_lvalue(const Expression *expression) noexcept {
-  return expression->lvalue;
-}
-
 // ---------------------------------------------------------------------------
 // Expressions
 // ---------------------------------------------------------------------------
@@ -597,7 +614,8 @@ const Expression *FunctionBuilder::local(const Type *type,
 
 const Expression *FunctionBuilder::load(const Expression *expression) {
   Impl &f = *_impl;
-  return f.make_expression(f.read(expression), expression->type, false);
+  const Type *type = f.resolve(expression).type;
+  return f.make_expression(f.read(expression), type, false);
 }
 
 namespace {
@@ -654,15 +672,17 @@ const Expression *FunctionBuilder::binary(const Type *type, BinaryOp op,
                                           const Expression *lhs,
                                           const Expression *rhs) {
   Impl &f = *_impl;
+  const Type *lhs_type = f.resolve(lhs).type;
+  const Type *rhs_type = f.resolve(rhs).type;
   mlir::Value a = f.read(lhs), b = f.read(rhs);
-  if (lhs->type->is_matrix() || rhs->type->is_matrix()) {
+  if (lhs_type->is_matrix() || rhs_type->is_matrix()) {
     // The DSL puts the matrix first when it scales one.
     mlir::Value result;
     if (op == BinaryOp::ADD)
       result = f.create<ir::MatAddOp>(a, b);
     else if (op == BinaryOp::SUB)
       result = f.create<ir::MatSubOp>(a, b);
-    else if (rhs->type->is_scalar())
+    else if (rhs_type->is_scalar())
       result = f.create<ir::MatScaleOp>(a, b);
     else
       result = f.create<ir::MatMulOp>(a, b);
@@ -676,7 +696,7 @@ const Expression *FunctionBuilder::binary(const Type *type, BinaryOp op,
   };
   broadcast(a, b);
   broadcast(b, a);
-  const Type *operand_scalar = lhs->type->scalar_type();
+  const Type *operand_scalar = lhs_type->scalar_type();
   bool is_float = operand_scalar->is_floating_point();
   bool is_signed = operand_scalar->is_signed();
   namespace arith = mlir::arith;
@@ -761,35 +781,33 @@ const Expression *FunctionBuilder::member(const Type *type,
                                           const Expression *base,
                                           uint32_t index) {
   Impl &f = *_impl;
-  f.check(base);
-  if (base->lvalue)
+  const Expression b = f.resolve(base);
+  if (b.lvalue)
     return f.make_expression(
-        f.create<ir::MemberOp>(base->value, index).getResult(), type, true);
-  if (base->type->is_vector())
+        f.create<ir::MemberOp>(b.value, index).getResult(), type, true);
+  if (b.type->is_vector())
     return f.make_expression(
-        f.create<mlir::vector::ExtractOp>(base->value, int64_t(index))
-            .getResult(),
+        f.create<mlir::vector::ExtractOp>(b.value, int64_t(index)).getResult(),
         type, false);
   return f.make_expression(
-      f.create<ir::ExtractOp>(base->value, index).getResult(), type, false);
+      f.create<ir::ExtractOp>(b.value, index).getResult(), type, false);
 }
 
 const Expression *FunctionBuilder::access(const Type *type,
                                           const Expression *base,
                                           const Expression *index) {
   Impl &f = *_impl;
-  f.check(base);
+  const Expression b = f.resolve(base);
   mlir::Value i = f.read(index);
-  if (base->lvalue)
+  if (b.lvalue)
+    return f.make_expression(f.create<ir::IndexOp>(b.value, i).getResult(),
+                             type, true);
+  if (b.type->is_vector())
     return f.make_expression(
-        f.create<ir::IndexOp>(base->value, i).getResult(), type, true);
-  if (base->type->is_vector())
-    return f.make_expression(
-        f.create<mlir::vector::ExtractOp>(base->value, mlir::OpFoldResult(i))
-            .getResult(),
-        type, false);
+        f.create<mlir::vector::ExtractElementOp>(b.value, i).getResult(), type,
+        false);
   // An array or matrix value indexed at run time lives in a variable.
-  const Expression *spilled = local(base->type, base);
+  const Expression *spilled = local(b.type, base);
   return access(type, spilled, index);
 }
 
@@ -811,11 +829,17 @@ const Expression *FunctionBuilder::swizzle(const Type *type,
 const Expression *FunctionBuilder::cast(const Type *type,
                                         const Expression *operand) {
   Impl &f = *_impl;
-  f.check(operand);
-  if (operand->type == type)
-    return operand;
+  const Type *source = f.resolve(operand).type;
+  // Always a value, read now: cast<T>(x) of a variable snapshots it whether
+  // or not the type changes.
   mlir::Value x = f.read(operand);
-  const Type *from = operand->type->scalar_type();
+  if (source == type)
+    return f.make_expression(x, type, false);
+  if ((source->is_vector() ? source->dimension() : 1) !=
+      (type->is_vector() ? type->dimension() : 1))
+    fail(f.last_location, "cannot convert " + source->description() + " to " +
+                              type->description());
+  const Type *from = source->scalar_type();
   const Type *to = type->scalar_type();
   mlir::Type target = f.mlir_type(type);
   namespace arith = mlir::arith;
@@ -885,11 +909,11 @@ const Expression *FunctionBuilder::make(const Type *type,
 
 void FunctionBuilder::assign(const Expression *target, const Expression *value) {
   Impl &f = *_impl;
-  f.check(target);
-  if (!target->lvalue)
+  const Expression t = f.resolve(target);
+  if (!t.lvalue)
     fail(f.last_location, "cannot assign to a value that is not a variable");
   mlir::Value v = f.read(value);
-  f.create<ir::StoreOp>(v, target->value);
+  f.create<ir::StoreOp>(v, t.value);
 }
 
 // ---------------------------------------------------------------------------
@@ -903,7 +927,7 @@ const Expression *FunctionBuilder::call(const Type *type, CallOp op,
   for (const Expression *argument : arguments)
     args.push_back(f.read(argument));
   auto operand_type = [&](size_t i) {
-    return arguments[i]->type->scalar_type();
+    return f.resolve(arguments[i]).type->scalar_type();
   };
   namespace arith = mlir::arith;
   namespace math = mlir::math;
@@ -1222,10 +1246,11 @@ const Expression *FunctionBuilder::call(const Type *type, CallOp op,
   return f.make_expression(result, type, false);
 }
 
-const Expression *FunctionBuilder::call(const Type *type,
-                                        const FunctionDefinition &callee,
-                                        std::span<const Expression *const> arguments) {
+const Expression *FunctionBuilder::call(
+    const Type *type, const std::shared_ptr<const FunctionDefinition> &definition,
+    std::span<const Expression *const> arguments) {
   Impl &f = *_impl;
+  const FunctionDefinition &callee = *definition;
   if (callee.kind != Kind::CALLABLE)
     fail(f.last_location, "@" + callee.name + " is a kernel; only callables "
                                               "can be called");
@@ -1234,21 +1259,24 @@ const Expression *FunctionBuilder::call(const Type *type,
   mlir::FunctionType signature = function.getFunctionType();
   llvm::SmallVector<mlir::Value> args;
   for (auto [index, argument] : llvm::enumerate(arguments)) {
-    f.check(argument);
+    const Expression a = f.resolve(argument);
     bool by_reference = mlir::isa<ir::RefType>(signature.getInput(index));
     if (by_reference) {
-      if (!argument->lvalue)
+      if (!a.lvalue)
         fail(f.last_location, "argument #" + std::to_string(index) + " of @" +
                                   callee.name +
                                   " is passed by reference and must be a "
                                   "variable");
-      args.push_back(argument->value);
+      args.push_back(a.value);
     } else {
       args.push_back(f.read(argument));
     }
   }
-  if (std::find(f.callees.begin(), f.callees.end(), &callee) == f.callees.end())
-    f.callees.push_back(&callee);
+  // Kept alive until the function closes: the callee is linked into its
+  // module then, and a Callable defined inside the body may be gone by then.
+  if (std::find(f.callees.begin(), f.callees.end(), definition) ==
+      f.callees.end())
+    f.callees.push_back(definition);
   auto call = f.create<ir::CallOp>(
       signature.getResults(),
       mlir::FlatSymbolRefAttr::get(f.context, callee.name), args);
@@ -1300,7 +1328,9 @@ void FunctionBuilder::for_(const Expression *begin, const Expression *end,
                            const std::function<void(const Expression *)> &body,
                            SourceLocation location) {
   Impl &f = *_impl;
-  const Type *type = begin->type;
+  const Type *type = f.resolve(begin).type;
+  if (f.resolve(end).type != type || f.resolve(step).type != type)
+    fail(location, "the bounds and the step of a $for must have one type");
   if (!type->is_integral())
     fail(location, "$for needs integer bounds, got " + type->description());
   mlir::Value lb = f.read(begin), ub = f.read(end), st = f.read(step);
@@ -1315,13 +1345,11 @@ void FunctionBuilder::for_(const Expression *begin, const Expression *end,
 void FunctionBuilder::switch_begin(const Expression *value,
                                    SourceLocation location) {
   Impl &f = *_impl;
-  f.check(value);
-  if (!value->type->is_integral())
-    fail(location, "$switch needs an integer, got " +
-                       value->type->description());
+  const Type *type = f.resolve(value).type;
+  if (!type->is_integral())
+    fail(location, "$switch needs an integer, got " + type->description());
   // Read the value now, where the switch will be.
-  const Expression *read =
-      f.make_expression(f.read(value), value->type, false);
+  const Expression *read = f.make_expression(f.read(value), type, false);
   mark(location);
   auto state = std::make_unique<SwitchState>(SwitchState{
       read, f.builder.saveInsertionPoint(), to_mlir(f.context, location), {},
@@ -1362,14 +1390,9 @@ void FunctionBuilder::switch_default(const std::function<void()> &body,
 
 void FunctionBuilder::switch_end(std::string_view interface) {
   Impl &f = *_impl;
-  std::unique_ptr<SwitchState> state = std::move(f.switches.back());
-  f.switches.pop_back();
-  // Only unused bookkeeping (unread member addresses) may remain outside the
-  // cases.
-  for (mlir::Operation &op :
-       llvm::make_early_inc_range(llvm::reverse(*state->body)))
-    if (mlir::isOpTriviallyDead(&op))
-      f.erase(&op);
+  SwitchState *state = f.switches.back().get();
+  // Nothing may be recorded outside the cases. The state stays owned by the
+  // recording while the error propagates, so that it is torn down safely.
   if (!state->body->empty()) {
     // Report the first stray statement where it is.
     std::string where = format_location(f.last_location);
@@ -1379,7 +1402,8 @@ void FunctionBuilder::switch_end(std::string_view interface) {
                            "or $default");
   }
   f.builder.restoreInsertionPoint(state->insertion);
-  auto op = f.create<ir::SwitchOp>(state->value->value, state->cases, interface);
+  auto op = f.create<ir::SwitchOp>(f.resolve(state->value).value, state->cases,
+                                   interface);
   f.pending.pop_back(); // It has its location already.
   op->setLoc(state->location);
   for (auto [region, recorded] :
@@ -1387,20 +1411,38 @@ void FunctionBuilder::switch_end(std::string_view interface) {
     region.takeBody(*recorded);
   if (state->default_region)
     op.getDefaultRegion().takeBody(*state->default_region);
+  f.switches.pop_back();
+}
+
+void FunctionBuilder::begin_opaque_scope(std::string_view what) {
+  _impl->scopes.push_back(Scope::OPAQUE);
+  _impl->opaque_names.emplace_back(what);
+}
+
+void FunctionBuilder::end_opaque_scope() {
+  _impl->scopes.pop_back();
+  _impl->opaque_names.pop_back();
 }
 
 void FunctionBuilder::break_(SourceLocation location) {
   Impl &f = *_impl;
-  if (!f.inside({Scope::LOOP, Scope::SWITCH}))
+  if (!f.inside({Scope::LOOP, Scope::SWITCH})) {
+    if (!f.opaque_names.empty() && !f.scopes.empty() &&
+        std::find(f.scopes.begin(), f.scopes.end(), Scope::OPAQUE) != f.scopes.end())
+      fail(location, "$break cannot leave " + f.opaque_names.back());
     fail(location, "$break must be inside a $loop, $while, $for or $switch");
+  }
   f.create<ir::BreakOp>();
   mark(location);
 }
 
 void FunctionBuilder::continue_(SourceLocation location) {
   Impl &f = *_impl;
-  if (!f.inside({Scope::LOOP}))
+  if (!f.inside({Scope::LOOP})) {
+    if (!f.opaque_names.empty())
+      fail(location, "$continue cannot leave " + f.opaque_names.back());
     fail(location, "$continue must be inside a $loop, $while or $for");
+  }
   f.create<ir::ContinueOp>();
   mark(location);
 }

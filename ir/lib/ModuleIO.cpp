@@ -7,6 +7,7 @@
 #include "mlir/IR/Diagnostics.h"
 #include "mlir/IR/DialectRegistry.h"
 #include "mlir/IR/MLIRContext.h"
+#include "mlir/IR/Verifier.h"
 #include "mlir/Parser/Parser.h"
 #include "llvm/Support/MemoryBuffer.h"
 #include "llvm/Support/SourceMgr.h"
@@ -89,6 +90,24 @@ std::optional<size_t> luisa::ir::findExcessiveNesting(StringRef text) {
   return std::nullopt;
 }
 
+/// The deepest nesting of ops in regions below `root`, computed without
+/// recursion (MLIR's own walks recurse and would overflow on what they are
+/// being asked to judge).
+static size_t regionDepth(Operation *root) {
+  size_t deepest = 0;
+  SmallVector<std::pair<Operation *, size_t>> work{{root, 0}};
+  while (!work.empty()) {
+    auto [op, depth] = work.pop_back_val();
+    deepest = std::max(deepest, depth);
+    for (Region &region : op->getRegions())
+      for (Block &block : region)
+        for (Operation &nested : block)
+          if (nested.getNumRegions() != 0)
+            work.push_back({&nested, depth + 1});
+  }
+  return deepest;
+}
+
 bool luisa::ir::isBytecode(StringRef data) {
   return data.starts_with(StringRef("ML\xEFR", 4));
 }
@@ -131,13 +150,22 @@ OwningOpRef<ModuleOp> luisa::ir::parseModule(llvm::SourceMgr &sourceMgr,
     }
   }
 
-  ParserConfig config(context, verifyAfterParse);
+  // Verification recurses over the nesting, so it waits for the depth check.
+  ParserConfig config(context, /*verifyAfterParse=*/false);
   guardBytecodeReader(config);
   OwningOpRef<ModuleOp> module;
   {
     BytecodeReadScope scope;
     module = parseSourceFile<ModuleOp>(sourceMgr, config);
   }
+  if (module && regionDepth(module->getOperation()) > kMaxTextNesting) {
+    emitError(FileLineColLoc::get(context, buffer->getBufferIdentifier(), 0, 0))
+        << "ops nest deeper than " << kMaxTextNesting
+        << " levels; the input is not a plausible kernel";
+    return {};
+  }
+  if (module && verifyAfterParse && failed(verify(*module)))
+    return {};
   if (!module && !sawError) {
     // MLIR 19's bytecode reader rejects some corrupted files without a word.
     emitError(FileLineColLoc::get(context, buffer->getBufferIdentifier(), 0, 0))
@@ -174,8 +202,14 @@ luisa::ir::checkBytecodeIsolated(const llvm::MemoryBuffer &buffer,
   if (pipe(pipeFds) != 0)
     return success(parseBytecodeHere(buffer, registry, diagnostics));
   fflush(nullptr);
+  // waitpid needs the child to stay a zombie until it is reaped.
+  struct sigaction defaultChild = {}, savedChild = {};
+  defaultChild.sa_handler = SIG_DFL;
+  sigemptyset(&defaultChild.sa_mask);
+  sigaction(SIGCHLD, &defaultChild, &savedChild);
   pid_t child = fork();
   if (child < 0) {
+    sigaction(SIGCHLD, &savedChild, nullptr);
     close(pipeFds[0]);
     close(pipeFds[1]);
     return success(parseBytecodeHere(buffer, registry, diagnostics));
@@ -203,7 +237,15 @@ luisa::ir::checkBytecodeIsolated(const llvm::MemoryBuffer &buffer,
       output.append(chunk, count);
   close(pipeFds[0]);
   int status = 0;
-  while (waitpid(child, &status, 0) < 0 && errno == EINTR) {
+  pid_t waited;
+  while ((waited = waitpid(child, &status, 0)) < 0 && errno == EINTR) {
+  }
+  sigaction(SIGCHLD, &savedChild, nullptr);
+  if (waited != child) {
+    diagnostics << output << buffer.getBufferIdentifier()
+                << ":0:0: error: malformed bytecode: could not learn whether "
+                   "the bytecode reader succeeded\n";
+    return failure();
   }
   if (WIFEXITED(status) && WEXITSTATUS(status) <= 1) {
     diagnostics << output;

@@ -19,8 +19,9 @@ using namespace luisa::compute;
 // VEC:         vector.shuffle %{{.*}}, %{{.*}} [0, 1] : vector<3xf32>, vector<3xf32>
 // A component of a value is extracted.
 // VEC:         vector.extract %{{.*}}[2] : f32 from vector<3xf32>
-// Dynamic indexing of a variable.
+// Dynamic indexing of a variable, and of a value.
 // VEC:         luisa.index %{{.*}}[%{{.*}}] : !luisa.ref<vector<3xf32>>
+// VEC:         vector.extractelement %{{.*}}[%{{.*}} : i32] : vector<3xf32>
 // make_float3(xy, z) and make_float4(s).
 // VEC:         vector.from_elements %{{.*}}, %{{.*}}, %{{.*}} : vector<3xf32>
 // VEC:         vector.from_elements %{{.*}}, %{{.*}}, %{{.*}}, %{{.*}} : vector<4xf32>
@@ -32,7 +33,8 @@ LUISA_DSL_TEST(vectors) {
     Float2 xy = v.xy();
     Float z = (v + r).z;
     Float e = v[i];
-    out = make_float3(xy, z + e);
+    Float e2 = (v + r)[i];
+    out = make_float3(xy, z + e + e2);
     w = make_float4(x);
   }};
   test::print(c);
@@ -48,6 +50,9 @@ LUISA_DSL_TEST(vectors) {
 // MAT:         luisa.transpose
 // MAT:         luisa.determinant
 // MAT:         luisa.member %{{.*}}[1] : !luisa.ref<!luisa.matrix<3xf32>>
+// A host matrix next to a DSL one is a constant.
+// MAT:         luisa.make %{{.*}}, %{{.*}}, %{{.*}} : !luisa.matrix<3xf32>
+// MAT:         luisa.matmul %{{.*}}, %{{.*}} : !luisa.matrix<3xf32>, !luisa.matrix<3xf32>
 LUISA_DSL_TEST(matrices) {
   Callable c{"matrices", [](Float3 a, Float3 b, Float3 d, Float3 &out,
                             Float &det) {
@@ -58,6 +63,8 @@ LUISA_DSL_TEST(matrices) {
     out = mv + transpose(inverse(scaled))[0];
     det = determinant(m);
     out = m[1];
+    Float3x3 h = float3x3{2.f} * m;
+    out = h[0];
   }};
   test::print(c);
 }

@@ -65,6 +65,10 @@ LUISA_DSL_TEST(literals) {
 // CONV:         arith.cmpf une
 // CONV:         arith.bitcast %{{.*}} : f32 to i32
 // CONV:         arith.uitofp %{{.*}} : vector<3xi32> to vector<3xf32>
+// cast<T> reads a variable where it is written, also when T is its type.
+// CONV:         %[[SNAP:.*]] = luisa.load %[[K:.*]] : !luisa.ref<i32>
+// CONV:         luisa.store %{{.*}}, %[[K]]
+// CONV:         luisa.store %[[SNAP]], %arg4
 LUISA_DSL_TEST(conversions) {
   Callable c{"conversions", [](Int i, Float f, UInt3 u, Float &a, UInt &b,
                                SLong &c, Double &d, Bool &e, UInt &bits,
@@ -76,6 +80,10 @@ LUISA_DSL_TEST(conversions) {
     e = cast<bool>(f);
     bits = as<uint>(f);
     v = cast<float3>(u);
+    Int k = 1;
+    auto snapshot = cast<int>(k);
+    k = 5;
+    b = cast<uint>(snapshot);
   }};
   test::print(c);
 }

@@ -48,6 +48,9 @@ LUISA_DSL_TEST(math) {
 // GEO:         luisa.dot %{{.*}}, %{{.*}} : vector<3xf32>
 // GEO:         luisa.cross
 // GEO:         luisa.normalize
+// A scalar argument is broadcast.
+// GEO:         vector.from_elements
+// GEO:         luisa.cross
 // GEO:         luisa.length
 // GEO:         luisa.reflect
 // GEO:         luisa.faceforward
@@ -58,6 +61,7 @@ LUISA_DSL_TEST(geometry) {
   Callable c{"geometry", [](Float3 a, Float3 b, Float &r, Float3 &v, Bool &t) {
     r = dot(a, b);
     v = normalize(cross(a, b));
+    v = cross(v, r);
     r += length(v);
     v = faceforward(reflect(a, v), a, b);
     r += reduce_sum(v);

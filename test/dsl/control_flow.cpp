@@ -157,6 +157,9 @@ LUISA_DSL_TEST(dead_code) {
     $loop {
       $break;
       x = 1.f;
+      Float y = x * 2.f;
+      $break;
+      x = y; // dead code using dead code
     };
   }};
   test::print(c);

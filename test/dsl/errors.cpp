@@ -9,6 +9,11 @@
 // RUN: not luisa-dsl-tests captured_value | FileCheck %s --check-prefix=CAPTURE
 // RUN: not luisa-dsl-tests return_value_from_kernel | FileCheck %s --check-prefix=RETURN
 // RUN: not luisa-dsl-tests outside_recording | FileCheck %s --check-prefix=OUTSIDE
+// RUN: not luisa-dsl-tests stray_value_used_by_case | FileCheck %s --check-prefix=STRAY1
+// RUN: not luisa-dsl-tests stray_value_used_after_switch | FileCheck %s --check-prefix=STRAY2
+// RUN: not luisa-dsl-tests break_out_of_dispatch | FileCheck %s --check-prefix=DISPATCH1
+// RUN: not luisa-dsl-tests break_out_of_single_dispatch | FileCheck %s --check-prefix=DISPATCH2
+// RUN: not luisa-dsl-tests negative_unsigned_step | FileCheck %s --check-prefix=STEP
 
 #include "dsl_test.h"
 
@@ -97,3 +102,79 @@ LUISA_DSL_TEST(return_value_from_kernel) {
 
 // OUTSIDE: DslError: a DSL value was used outside of a kernel or callable definition
 LUISA_DSL_TEST(outside_recording) { Float x = 1.f; }
+
+// Values recorded in a $switch body outside its cases are errors even when
+// a case or later code uses them (and tearing down never crashes).
+// STRAY1: DslError: {{.*}}errors.cpp:[[@LINE+4]]: statements in a $switch must be inside a $case or $default
+LUISA_DSL_TEST(stray_value_used_by_case) {
+  Kernel1D k{[](BufferFloat b, UInt t) {
+    $switch (t) {
+      auto stray = b.read(0u) + 1.f;
+      $case (0) {
+        b.write(0u, stray);
+      };
+    };
+  }};
+}
+
+// STRAY2: DslError: {{.*}}errors.cpp:[[@LINE+5]]: statements in a $switch must be inside a $case or $default
+LUISA_DSL_TEST(stray_value_used_after_switch) {
+  Kernel1D k{[](BufferFloat b, UInt t) {
+    std::optional<Expr<float>> v;
+    $switch (t) {
+      v.emplace(b.read(0u) * 3.f);
+      $default {};
+    };
+    b.write(1u, *v);
+  }};
+}
+
+struct Shape {
+  virtual ~Shape() = default;
+  virtual void visit(Expr<uint> i) const = 0;
+};
+struct Sphere final : Shape {
+  void visit(Expr<uint> i) const override {
+    $if (i > 3u) {
+      $break;
+    };
+  }
+};
+struct Box final : Shape {
+  void visit(Expr<uint>) const override {}
+};
+
+// $break cannot leave a dispatch: with several implementations it would
+// only leave the hidden switch.
+// DISPATCH1: DslError: {{.*}}errors.cpp:{{[0-9]+}}: $break cannot leave a Polymorphic<Shape>::dispatch
+LUISA_DSL_TEST(break_out_of_dispatch) {
+  Polymorphic<Shape> shapes{"Shape"};
+  shapes.emplace<Sphere>();
+  shapes.emplace<Box>();
+  Kernel1D k{[&](UInt tag) {
+    $for (i, 10u) {
+      shapes.dispatch(tag, [&](const Shape *s) { s->visit(i); });
+    };
+  }};
+}
+
+// The same with a single implementation, where no switch is recorded.
+// DISPATCH2: DslError: {{.*}}errors.cpp:{{[0-9]+}}: $break cannot leave a Polymorphic<Shape>::dispatch
+LUISA_DSL_TEST(break_out_of_single_dispatch) {
+  Polymorphic<Shape> shapes{"Shape"};
+  shapes.emplace<Sphere>();
+  Kernel1D k{[&](UInt tag) {
+    $for (i, 10u) {
+      shapes.dispatch(tag, [&](const Shape *s) { s->visit(i); });
+    };
+  }};
+}
+
+// STEP: DslError: {{.*}}errors.cpp:[[@LINE+3]]: a negative step for an unsigned $for never ends the way it reads; use signed bounds
+LUISA_DSL_TEST(negative_unsigned_step) {
+  Kernel1D k{[](UInt n, BufferUInt b) {
+    $for (i, n, 0u, -1) {
+      b.write(i, i);
+    };
+  }};
+}

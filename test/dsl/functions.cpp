@@ -1,6 +1,7 @@
 // RUN: luisa-dsl-tests callables | FileCheck %s --check-prefix=CALL
 // RUN: luisa-dsl-tests kernels | FileCheck %s --check-prefix=KERNEL
 // RUN: luisa-dsl-tests meta_stage | FileCheck %s --check-prefix=META
+// RUN: luisa-dsl-tests callable_in_body | FileCheck %s --check-prefix=INNER
 
 #include "dsl_test.h"
 
@@ -76,4 +77,21 @@ LUISA_DSL_TEST(meta_stage) {
     return v0;
   }};
   test::print(tea);
+}
+
+// A callable defined (and destroyed) inside a kernel body is still linked
+// into the kernel's module when the kernel closes.
+// INNER-LABEL: luisa.kernel @outer
+// INNER:         luisa.call @inner_{{[0-9]+}}
+// INNER-LABEL: luisa.callable @inner
+// INNER:         arith.mulf
+LUISA_DSL_TEST(callable_in_body) {
+  Kernel1D k{"outer", [](BufferFloat b) {
+    UInt i = dispatch_id().x;
+    {
+      Callable inner{"inner", [](Float x) { return x * x; }};
+      b.write(i, inner(b.read(i)));
+    }
+  }};
+  test::print(k);
 }

@@ -5,6 +5,7 @@
 using namespace luisa;
 using namespace luisa::compute;
 struct Incomplete { float a; int b; float c; };
+struct Hidden { float a; char tag; float3 b; float c; };
 void record() {
   Callable c = [](Float3 a, Float2 b, Float3 v, Int i, Float f) {
 #if CASE == 0
@@ -24,9 +25,13 @@ void record() {
     k(f);
 #elif CASE == 7
     Kernel1D k = [](Float &x) {};
+#elif CASE == 10
+    $for (j, i, cast<uint>(i)) {};
 #endif
   };
 }
 #if CASE == 8
 LUISA_STRUCT(Incomplete, a, c) {};
+#elif CASE == 9
+LUISA_STRUCT(Hidden, a, b, c) {};
 #endif

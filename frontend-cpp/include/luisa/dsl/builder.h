@@ -218,13 +218,12 @@ public:
   const Expression *call(const Type *type, CallOp op,
                          std::span<const Expression *const> arguments);
   /// Calls a recorded callable returning `type` (null for void).
-  const Expression *call(const Type *type, const FunctionDefinition &callee,
+  const Expression *call(const Type *type,
+                         const std::shared_ptr<const FunctionDefinition> &callee,
                          std::span<const Expression *const> arguments);
   /// Stores `value` into the lvalue `target`.
   void assign(const Expression *target, const Expression *value);
 
-  [[nodiscard]] static const Type *type_of(const Expression *expression) noexcept;
-  [[nodiscard]] static bool is_lvalue(const Expression *expression) noexcept;
 
   // ---- Statements ------------------------------------------------------
   //
@@ -265,6 +264,10 @@ public:
   /// Returns from the function; `value` is null in kernels and void
   /// callables.
   void return_(const Expression *value, SourceLocation location);
+  /// Between these, $break and $continue cannot reach enclosing loops or
+  /// switches (a Polymorphic dispatch, which may or may not be a switch).
+  void begin_opaque_scope(std::string_view what);
+  void end_opaque_scope();
 
   // ---- Source locations ------------------------------------------------
 

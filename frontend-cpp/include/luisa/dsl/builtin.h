@@ -286,7 +286,8 @@ template <typename A, typename B>
                          SourceLocation location = SourceLocation::current()) {
   using T = detail::common_operand_t<A, B>;
   return detail::call<T>(detail::CallOp::CROSS, location,
-                         detail::convert<T>(a), detail::convert<T>(b));
+                         detail::convert_broadcast<T>(a),
+                         detail::convert_broadcast<T>(b));
 }
 
 template <typename N, typename I, typename R>
@@ -296,7 +297,8 @@ template <typename N, typename I, typename R>
                                SourceLocation location = SourceLocation::current()) {
   using T = expr_value_t<N>;
   return detail::call<T>(detail::CallOp::FACEFORWARD, location, n.expression(),
-                         detail::convert<T>(i), detail::convert<T>(nref));
+                         detail::convert_broadcast<T>(i),
+                         detail::convert_broadcast<T>(nref));
 }
 
 #define LUISA_DSL_VECTOR_UNARY(name, op, result)                               \

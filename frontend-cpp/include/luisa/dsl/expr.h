@@ -699,7 +699,13 @@ def(T &&value, SourceLocation location = SourceLocation::current()) {
 template <typename To, typename From>
   requires(expr_like<From> && value_type<To>)
 [[nodiscard]] Expr<To> cast(const From &value) {
-  return Expr<To>{detail::convert<To>(value)};
+  // Through the builder even when the type stays: the cast reads a variable
+  // where it is written.
+  if constexpr (dsl_value<From>)
+    return Expr<To>{
+        detail::builder()->cast(Type::of<To>(), value.expression())};
+  else
+    return Expr<To>{detail::convert<To>(value)};
 }
 
 /// Reinterprets the bits of a value of the same size, as std::bit_cast.

@@ -228,7 +228,7 @@ public:
     if constexpr (!std::is_void_v<Ret>)
       type = Type::of<Ret>();
     const detail::Expression *result =
-        b->call(type, *_definition, std::span{arguments, sizeof...(Args)});
+        b->call(type, _definition, std::span{arguments, sizeof...(Args)});
     b->mark(location);
     if constexpr (!std::is_void_v<Ret>)
       return Expr<Ret>{result};

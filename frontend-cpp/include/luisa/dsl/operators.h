@@ -224,10 +224,17 @@ auto record_binary(const L &lhs, const R &rhs) {
   const Expression *a;
   const Expression *b;
   if constexpr (is_matrix_v<LV> || is_matrix_v<RV>) {
-    a = scalar<LV> ? convert<float>(lhs) : extract_expression(lhs);
-    b = scalar<RV> ? convert<float>(rhs) : extract_expression(rhs);
-    if constexpr (scalar<LV>)
-      std::swap(a, b); // The builder scales with the matrix first.
+    if constexpr (scalar<LV>) {
+      // The builder scales with the matrix first.
+      a = extract_expression(rhs);
+      b = convert<float>(lhs);
+    } else if constexpr (scalar<RV>) {
+      a = extract_expression(lhs);
+      b = convert<float>(rhs);
+    } else {
+      a = extract_expression(lhs);
+      b = extract_expression(rhs);
+    }
   } else {
     using S = typename Info::scalar;
     using LS = scalar_of_t<LV>;

@@ -6,7 +6,8 @@
 // implementation's host object (whose methods record DSL code): device-side
 // virtual calls without function pointers (LuisaRender paper, Listing 11).
 // With one implementation there is nothing to switch on: f runs directly.
-// Dispatching a tag outside the dispatched set is undefined behaviour.
+// Dispatching a tag outside the dispatched set is undefined behaviour;
+// $break and $continue cannot leave the dispatched lambda.
 //
 //   Polymorphic<Material> materials{"Material"};
 //   uint diffuse = materials.emplace<Diffuse>(albedo);
@@ -79,14 +80,23 @@ public:
                        std::to_string(location.line()) + ": tag " +
                        std::to_string(t) + " is not a registered " +
                        _interface + " implementation");
+    // $break and $continue inside f would leave a loop around the dispatch
+    // with one implementation but only the hidden switch with several, so
+    // they are rejected either way.
+    detail::FunctionBuilder *b = detail::builder();
+    std::string what = "a Polymorphic<" + _interface + ">::dispatch";
+    auto run = [&](uint32_t t) {
+      b->begin_opaque_scope(what);
+      f(impl(t));
+      b->end_opaque_scope();
+    };
     if (tags.size() == 1) {
-      f(impl(tags.front()));
+      run(tags.front());
       return;
     }
-    detail::FunctionBuilder *b = detail::builder();
     b->switch_begin(detail::convert<uint>(tag), location);
     for (uint32_t t : tags)
-      b->switch_case(t, [&] { f(impl(t)); }, location);
+      b->switch_case(t, [&] { run(t); }, location);
     b->switch_default([&] { unreachable(location); }, location);
     b->switch_end(_interface);
   }

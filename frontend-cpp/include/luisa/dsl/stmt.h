@@ -41,10 +41,43 @@ struct ForRange {
 
 namespace detail {
 
+/// The type of a $for: that of its DSL bounds (host bounds adopt it), which
+/// must agree.
 template <typename B, typename E>
-using range_value_t = std::conditional_t<
-    dsl_value<B>, expr_value_t<B>,
-    std::conditional_t<dsl_value<E>, expr_value_t<E>, expr_value_t<B>>>;
+consteval auto range_type() {
+  if constexpr (dsl_value<B> && dsl_value<E>) {
+    static_assert(std::is_same_v<expr_value_t<B>, expr_value_t<E>>,
+                  "the bounds of a $for must have the same type; cast one");
+    return std::type_identity<expr_value_t<B>>{};
+  } else if constexpr (dsl_value<E>) {
+    return std::type_identity<expr_value_t<E>>{};
+  } else {
+    return std::type_identity<expr_value_t<B>>{};
+  }
+}
+template <typename B, typename E>
+using range_value_t = typename decltype(range_type<B, E>())::type;
+
+template <typename T, typename S>
+Expr<T> range_step(const S &step, SourceLocation location) {
+  if constexpr (dsl_value<S>) {
+    static_assert(std::is_same_v<expr_value_t<S>, T>,
+                  "the step of a $for must have the type of its bounds");
+    return Expr<T>{step.expression()};
+  } else {
+    if constexpr (std::is_signed_v<S> && std::is_unsigned_v<T>)
+      if (step < 0)
+        throw DslError(std::string(location.file_name()) + ":" +
+                       std::to_string(location.line()) +
+                       ": a negative step for an unsigned $for never ends "
+                       "the way it reads; use signed bounds");
+    if (step == 0)
+      throw DslError(std::string(location.file_name()) + ":" +
+                     std::to_string(location.line()) +
+                     ": a $for with a zero step");
+    return Expr<T>{static_cast<T>(step)};
+  }
+}
 
 } // namespace detail
 
@@ -69,11 +102,12 @@ template <typename B, typename E, typename S>
   requires(std::is_integral_v<expr_value_t<B>> &&
            std::is_integral_v<expr_value_t<E>> &&
            std::is_integral_v<expr_value_t<S>>)
-[[nodiscard]] auto range(const B &begin, const E &end, const S &step) {
+[[nodiscard]] auto range(const B &begin, const E &end, const S &step,
+                         SourceLocation location = SourceLocation::current()) {
   using T = detail::range_value_t<B, E>;
   return ForRange<T>{Expr<T>{detail::convert<T>(begin)},
                      Expr<T>{detail::convert<T>(end)},
-                     Expr<T>{detail::convert<T>(step)}};
+                     detail::range_step<T>(step, location)};
 }
 
 namespace detail {
@@ -175,10 +209,20 @@ struct ForBuilder {
   }
 };
 
-template <typename... Args>
-  requires(sizeof...(Args) >= 1 && sizeof...(Args) <= 3)
-auto make_for(SourceLocation location, const Args &...args) {
-  auto r = luisa::compute::range(args...);
+template <typename E>
+auto make_for(SourceLocation location, const E &end) {
+  auto r = luisa::compute::range(end);
+  return ForBuilder<typename decltype(r.begin)::value_type>{r, location};
+}
+template <typename B, typename E>
+auto make_for(SourceLocation location, const B &begin, const E &end) {
+  auto r = luisa::compute::range(begin, end);
+  return ForBuilder<typename decltype(r.begin)::value_type>{r, location};
+}
+template <typename B, typename E, typename S>
+auto make_for(SourceLocation location, const B &begin, const E &end,
+              const S &step) {
+  auto r = luisa::compute::range(begin, end, step, location);
   return ForBuilder<typename decltype(r.begin)::value_type>{r, location};
 }
 template <typename T>

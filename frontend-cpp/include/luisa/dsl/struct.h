@@ -30,14 +30,18 @@ template <typename T>
 struct StructExtension;
 
 /// `s->method()`: reaches the device member functions with the struct's
-/// members as read-only values. StructExtension<T> adds functions, no data,
-/// to Expr<T>, so the proxy can view its Expr as one.
+/// members as read-only values. StructExtension<T> derives from Expr<T> and
+/// declares no constructor, so it is an aggregate initialized from one.
+/// Delays naming T until a template is instantiated.
+template <typename T, int>
+struct dependent {
+  using type = T;
+};
+
 template <typename T>
 struct StructExtensionProxy {
-  Expr<T> value;
-  const StructExtension<T> *operator->() const {
-    return reinterpret_cast<const StructExtension<T> *>(&value);
-  }
+  StructExtension<T> value;
+  const StructExtension<T> *operator->() const { return &value; }
 };
 
 template <typename T>
@@ -46,6 +50,31 @@ struct StructMember {
     return builder()->member(Type::of<T>(), base, index);
   }
 };
+
+/// Converts to anything: counts the members of an aggregate by how many
+/// initializers T{...} accepts (never evaluated).
+struct AnyMember {
+  template <typename T>
+  constexpr operator T() const noexcept;
+};
+
+template <typename T, typename... A>
+consteval size_t aggregate_arity() {
+  if constexpr (requires { T{A{}..., AnyMember{}}; })
+    return aggregate_arity<T, A..., AnyMember>();
+  else
+    return sizeof...(A);
+}
+
+/// The number of members of an aggregate T, or `listed` for other structs
+/// (whose members cannot be counted).
+template <typename T>
+consteval size_t member_count_or(size_t listed) {
+  if constexpr (std::is_aggregate_v<T>)
+    return aggregate_arity<T>();
+  else
+    return listed;
+}
 
 /// The C layout rules of docs/ir.md, evaluated on host types at compile
 /// time: the end offset of members laid out in order.
@@ -80,6 +109,7 @@ constexpr size_t align_up(size_t offset, size_t alignment) {
 #define LUISA_MAP(f, c, ...)                                                   \
   LUISA_MAP_EVAL(LUISA_MAP1(f, c, __VA_ARGS__, ()()(), ()()(), ()()(), 0))
 
+#define LUISA_STRUCT_COUNT_MEMBER(S, m) +1
 #define LUISA_STRUCT_MEMBER_TYPE(S, m) ::luisa::compute::Type::of<decltype(S::m)>(),
 #define LUISA_STRUCT_EXPR_MEMBER(S, m) ::luisa::compute::Expr<decltype(S::m)> m;
 #define LUISA_STRUCT_REF_MEMBER(S, m) ::luisa::compute::Ref<decltype(S::m)> m;
@@ -108,6 +138,11 @@ constexpr size_t align_up(size_t offset, size_t alignment) {
                 "LUISA_STRUCT(" #S "): the members listed do not match the "   \
                 "host struct's layout; list every member, in declaration "     \
                 "order");                                                      \
+  static_assert(::luisa::compute::detail::member_count_or<S>(                  \
+                    0 LUISA_MAP(LUISA_STRUCT_COUNT_MEMBER, S, __VA_ARGS__)) == \
+                    (0 LUISA_MAP(LUISA_STRUCT_COUNT_MEMBER, S, __VA_ARGS__)),  \
+                "LUISA_STRUCT(" #S "): the host struct has members that are "  \
+                "not listed (in padding between listed ones, perhaps)");       \
   template <>                                                                  \
   struct luisa::compute::Expr<S> {                                             \
     using value_type = S;                                                      \
@@ -119,8 +154,11 @@ constexpr size_t align_up(size_t offset, size_t alignment) {
     expression() const noexcept {                                              \
       return _expression;                                                      \
     }                                                                          \
-    ::luisa::compute::detail::StructExtensionProxy<S> operator->() const {    \
-      return {*this};                                                          \
+    /* A template: StructExtension<S> is complete only when it is used. */    \
+    template <int I = 0>                                                       \
+    auto operator->() const {                                                  \
+      using Self = typename ::luisa::compute::detail::dependent<S, I>::type;   \
+      return ::luisa::compute::detail::StructExtensionProxy<Self>{{*this}};    \
     }                                                                          \
                                                                                \
   private:                                                                     \
@@ -153,8 +191,11 @@ constexpr size_t align_up(size_t offset, size_t alignment) {
     expression() const noexcept {                                              \
       return _expression;                                                      \
     }                                                                          \
-    ::luisa::compute::detail::StructExtensionProxy<S> operator->() const {    \
-      return {::luisa::compute::Expr<S>{_expression}};                         \
+    template <int I = 0>                                                       \
+    auto operator->() const {                                                  \
+      using Self = typename ::luisa::compute::detail::dependent<S, I>::type;   \
+      return ::luisa::compute::detail::StructExtensionProxy<Self>{             \
+          {::luisa::compute::Expr<S>{_expression}}};                           \
     }                                                                          \
                                                                                \
   private:                                                                     \

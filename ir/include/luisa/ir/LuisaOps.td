@@ -386,9 +386,9 @@ def Luisa_ForOp : Luisa_Op<"for", [RecursiveMemoryEffects]> {
     }
     ```
   }];
-  let arguments = (ins AnySignlessInteger:$lowerBound,
-                       AnySignlessInteger:$upperBound,
-                       AnySignlessInteger:$step,
+  let arguments = (ins Luisa_IntegerType:$lowerBound,
+                       Luisa_IntegerType:$upperBound,
+                       Luisa_IntegerType:$step,
                        UnitAttr:$is_unsigned,
                        OptionalAttr<ConfinedAttr<I32Attr, [IntNonNegative]>>
                            :$unroll);
@@ -438,7 +438,7 @@ def Luisa_SwitchOp : Luisa_Op<"switch", [
     }
     ```
   }];
-  let arguments = (ins AnySignlessInteger:$value,
+  let arguments = (ins Luisa_IntegerType:$value,
                        DenseI64ArrayAttr:$cases,
                        OptionalAttr<StrAttr>:$interface);
   let regions = (region SizedRegion<1>:$defaultRegion,

@@ -186,6 +186,7 @@ def Luisa_RefType : Luisa_Type<"Ref", "ref"> {
 
 def Luisa_ScalarType : AnyTypeOf<[I1, I8, I16, I32, I64, F16, F32, F64],
                                  "scalar">;
+def Luisa_IntegerType : AnyTypeOf<[I8, I16, I32, I64], "8-, 16-, 32- or 64-bit integer">;
 def Luisa_VectorType
     : VectorOfLengthAndType<[2, 3, 4], [I1, I8, I16, I32, I64, F16, F32, F64]>;
 def Luisa_FloatVectorType : VectorOfLengthAndType<[2, 3, 4], [F16, F32, F64]>;

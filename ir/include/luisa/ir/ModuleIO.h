@@ -48,7 +48,8 @@ std::optional<size_t> findExcessiveNesting(llvm::StringRef text);
 void guardBytecodeReader(mlir::ParserConfig &config);
 
 /// Parses the main buffer of `sourceMgr`, text or bytecode (recognised by its
-/// magic), into a module and verifies it. Every failure is reported through
+/// magic), into a module, rejects ops nested deeper than kMaxTextNesting and
+/// verifies it. Every failure is reported through
 /// the context's diagnostics, located in the input, and returns null: a
 /// corrupted file never crashes the reader and never fails silently.
 mlir::OwningOpRef<mlir::ModuleOp> parseModule(llvm::SourceMgr &sourceMgr,
@@ -60,7 +61,9 @@ mlir::OwningOpRef<mlir::ModuleOp> parseModule(llvm::SourceMgr &sourceMgr,
 /// this before reading a bytecode file they were handed: MLIR 19's bytecode
 /// reader can corrupt its heap on some malformed files (found by our fuzzer),
 /// and a crash in the child becomes a located error in the parent. Needs
-/// POSIX fork(); elsewhere it reads in-process with the guards above.
+/// POSIX fork(); elsewhere it reads in-process with the guards above. Call
+/// it before the process starts threads (as the tools do): a child forked
+/// from a multithreaded process may block on a lock another thread held.
 mlir::LogicalResult checkBytecodeIsolated(const llvm::MemoryBuffer &buffer,
                                           const mlir::DialectRegistry &registry,
                                           llvm::raw_ostream &diagnostics);
