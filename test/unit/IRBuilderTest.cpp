@@ -207,6 +207,46 @@ TEST_F(IRBuilderTest, ConstantTripCounts) {
   EXPECT_EQ(counts[5], std::nullopt);
 }
 
+TEST_F(IRBuilderTest, ConstantTripCountsAtTheEdgesOfNarrowTypes) {
+  const char *source = R"mlir(
+    luisa.kernel @k() dimension(1) {
+      %s120 = arith.constant 120 : i8
+      %s127 = arith.constant 127 : i8
+      %smin = arith.constant -128 : i8
+      %s1 = arith.constant 1 : i8
+      %s3 = arith.constant 3 : i8
+      %u250 = arith.constant -6 : i8
+      %u255 = arith.constant -1 : i8
+      luisa.for %i = %s120 to %s127 step %s3 : i8 {
+      }
+      luisa.for %i = %smin to %s127 step %s1 : i8 {
+      }
+      luisa.for unsigned %i = %u250 to %u255 step %s3 : i8 {
+      }
+      luisa.for unsigned %i = %u250 to %u255 step %s1 : i8 {
+      }
+      luisa.for %i = %s127 to %smin step %u255 : i8 {
+      }
+      luisa.return
+    }
+  )mlir";
+  OwningOpRef<ModuleOp> module = parseSourceString<ModuleOp>(source, &context);
+  ASSERT_TRUE(module);
+  SmallVector<std::optional<uint64_t>> counts;
+  module->walk([&](ForOp loop) { counts.push_back(loop.getConstantTripCount()); });
+  ASSERT_EQ(counts.size(), 5u);
+  // 120, 123, 126, then 129 overflows i8 (undefined): not a constant count.
+  EXPECT_EQ(counts[0], std::nullopt);
+  // -128 .. 126: 255 iterations, ending at 127 exactly.
+  EXPECT_EQ(counts[1], 255u);
+  // Unsigned 250, 253, then 256 wraps to 0 < 255: not a constant count.
+  EXPECT_EQ(counts[2], std::nullopt);
+  // Unsigned 250 .. 254.
+  EXPECT_EQ(counts[3], 5u);
+  // Signed step -1 from 127 down to -127: 255 iterations.
+  EXPECT_EQ(counts[4], 255u);
+}
+
 TEST_F(IRBuilderTest, RecursionThroughCallablesIsRejected) {
   const char *source = R"mlir(
     luisa.callable @ping(%x: f32) -> f32 {
