@@ -249,7 +249,15 @@ luisa::ir::checkBytecodeIsolated(const llvm::MemoryBuffer &buffer,
   }
   if (WIFEXITED(status) && WEXITSTATUS(status) <= 1) {
     diagnostics << output;
-    return success(WEXITSTATUS(status) == 0);
+    if (WEXITSTATUS(status) == 0)
+      return success();
+    // A failure must say so, located, even when the reader did not (or a
+    // sanitizer ended the child with status 1).
+    if (output.find(": error: ") == std::string::npos)
+      diagnostics << buffer.getBufferIdentifier()
+                  << ":0:0: error: malformed bytecode: the file could not be "
+                     "read\n";
+    return failure();
   }
   // Keep the reader's own diagnostics; drop what the C library printed while
   // the child went down.
