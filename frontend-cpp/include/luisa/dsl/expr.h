@@ -366,6 +366,21 @@ private:
 
 namespace detail {
 
+/// Element `index` (a host constant or a DSL integer) of a vector, matrix
+/// (column) or array: an lvalue when the container is assignable.
+template <typename Elem, bool Assignable, typename I>
+auto element_at(const Expression *base, const I &index) {
+  const Expression *e;
+  if constexpr (dsl_value<I>)
+    e = builder()->access(Type::of<Elem>(), base, convert<uint>(index));
+  else
+    e = builder()->member(Type::of<Elem>(), base, static_cast<uint32_t>(index));
+  if constexpr (Assignable)
+    return Ref<Elem>{e};
+  else
+    return Expr<Elem>{e};
+}
+
 /// v.x, v.y, v.z, v.w: recorded when used, so an unused component costs
 /// nothing in the IR.
 template <typename T, uint32_t I>
@@ -455,16 +470,7 @@ struct VectorValue : VectorComponents<T, N, A> {
   template <typename I>
     requires std::is_integral_v<expr_value_t<I>>
   [[nodiscard]] auto operator[](const I &index) const {
-    const Expression *e;
-    if constexpr (dsl_value<I>)
-      e = builder()->access(Type::of<T>(), _expression, convert<uint>(index));
-    else
-      e = builder()->member(Type::of<T>(), _expression,
-                            static_cast<uint32_t>(index));
-    if constexpr (A)
-      return Ref<T>{e};
-    else
-      return Expr<T>{e};
+    return element_at<T, A>(_expression, index);
   }
 
 protected:
@@ -526,16 +532,7 @@ struct MatrixValue {
   template <typename I>
     requires std::is_integral_v<expr_value_t<I>>
   [[nodiscard]] auto operator[](const I &index) const {
-    const Type *column = Type::of<Vector<float, N>>();
-    const Expression *e;
-    if constexpr (dsl_value<I>)
-      e = builder()->access(column, _expression, convert<uint>(index));
-    else
-      e = builder()->member(column, _expression, static_cast<uint32_t>(index));
-    if constexpr (A)
-      return Ref<Vector<float, N>>{e};
-    else
-      return Expr<Vector<float, N>>{e};
+    return element_at<Vector<float, N>, A>(_expression, index);
   }
 
 protected:
@@ -587,16 +584,7 @@ struct ArrayValue {
   template <typename I>
     requires std::is_integral_v<expr_value_t<I>>
   [[nodiscard]] auto operator[](const I &index) const {
-    const Expression *e;
-    if constexpr (dsl_value<I>)
-      e = builder()->access(Type::of<T>(), _expression, convert<uint>(index));
-    else
-      e = builder()->member(Type::of<T>(), _expression,
-                            static_cast<uint32_t>(index));
-    if constexpr (A)
-      return Ref<T>{e};
-    else
-      return Expr<T>{e};
+    return element_at<T, A>(_expression, index);
   }
 
 protected:
