@@ -1,6 +1,11 @@
 cmake_minimum_required(VERSION 3.25)
 project(Luisa LANGUAGES C CXX VERSION 0.1.0)
 
+# LLVM's TableGen.cmake writes depfiles relative to the top build directory,
+# as under the old policy; the new one would prefix the subdirectory again
+# and make every tablegen output look stale on every build.
+cmake_policy(SET CMP0116 OLD)
+
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)

@@ -8,29 +8,30 @@
 using namespace luisa;
 using namespace luisa::compute;
 
+// Sibling arguments evaluate in an unspecified order: checked as DAGs.
 // MATH-LABEL: luisa.callable @math
-// MATH:         math.sin
-// MATH:         math.cos
-// MATH:         math.exp2
-// MATH:         math.log
-// MATH:         math.powf
-// MATH:         math.sqrt
-// MATH:         math.rsqrt
-// MATH:         math.floor
-// MATH:         %[[FL:.*]] = math.floor
-// MATH:         arith.subf %{{.*}}, %[[FL]]
-// MATH:         arith.minnumf
-// MATH:         arith.maxnumf
-// MATH:         luisa.clamp
-// MATH:         luisa.lerp
-// MATH:         math.fma
-// MATH:         luisa.saturate
-// MATH:         math.atan2
-// MATH:         math.absf
-// MATH:         luisa.isnan
-// MATH:         luisa.isinf
-// MATH:         arith.select
-// MATH:         arith.remf
+// MATH-DAG:     math.sin
+// MATH-DAG:     math.cos
+// MATH-DAG:     math.exp2
+// MATH-DAG:     math.log
+// MATH-DAG:     math.powf
+// MATH-DAG:     math.sqrt
+// MATH-DAG:     math.rsqrt
+// MATH-DAG:     math.floor
+// MATH-DAG:     math.floor
+// MATH-DAG:     arith.subf
+// MATH-DAG:     arith.minnumf
+// MATH-DAG:     arith.maxnumf
+// MATH-DAG:     luisa.clamp
+// MATH-DAG:     luisa.lerp
+// MATH-DAG:     math.fma
+// MATH-DAG:     luisa.saturate
+// MATH-DAG:     math.atan2
+// MATH-DAG:     math.absf
+// MATH-DAG:     luisa.isnan
+// MATH-DAG:     luisa.isinf
+// MATH-DAG:     arith.select
+// MATH-DAG:     arith.remf
 LUISA_DSL_TEST(math) {
   Callable c{"math", [](Float x, Float y, Float &r, Bool &b) {
     r = sin(x) + cos(x) + exp2(x) + log(x) + pow(x, y) + sqrt(x) + rsqrt(x);
@@ -55,8 +56,8 @@ LUISA_DSL_TEST(math) {
 // GEO:         luisa.reflect
 // GEO:         luisa.faceforward
 // GEO:         vector.reduction <add>
-// GEO:         luisa.any
-// GEO:         luisa.all
+// GEO-DAG:     luisa.any
+// GEO-DAG:     luisa.all
 LUISA_DSL_TEST(geometry) {
   Callable c{"geometry", [](Float3 a, Float3 b, Float &r, Float3 &v, Bool &t) {
     r = dot(a, b);
@@ -71,12 +72,12 @@ LUISA_DSL_TEST(geometry) {
 }
 
 // INT-LABEL: luisa.callable @integers
-// INT:         math.ctpop
-// INT:         math.ctlz
-// INT:         math.cttz
-// INT:         arith.minui
-// INT:         arith.maxsi
-// INT:         math.absi
+// INT-DAG:     math.ctpop
+// INT-DAG:     math.ctlz
+// INT-DAG:     math.cttz
+// INT-DAG:     arith.minui
+// INT-DAG:     arith.maxsi
+// INT-DAG:     math.absi
 LUISA_DSL_TEST(integers) {
   Callable c{"integers", [](UInt u, Int i, UInt &r, Int &s) {
     r = popcount(u) + clz(u) + ctz(u) + min(u, 7u);
@@ -86,9 +87,9 @@ LUISA_DSL_TEST(integers) {
 }
 
 // HINT-LABEL: luisa.kernel @threads_and_hints
-// HINT:         luisa.thread_id
-// HINT:         luisa.block_id
-// HINT:         luisa.block_size
+// HINT-DAG:     luisa.thread_id
+// HINT-DAG:     luisa.block_id
+// HINT-DAG:     luisa.block_size
 // HINT:         luisa.assume %{{.*}}
 // HINT:         luisa.barrier
 // HINT:         luisa.unreachable

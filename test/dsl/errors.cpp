@@ -80,8 +80,10 @@ LUISA_DSL_TEST(recursion) {
   }};
 }
 
-// An operator cannot know its own line: the error names the last statement before it.
-// CAPTURE: DslError: {{.*}}errors.cpp:[[@LINE+7]]: a value of another kernel or callable is used in @kernel_{{[0-9]+}}; pass it as an argument instead of capturing it
+// An operator cannot know its own line: the error names the last statement
+// before it, here the kernel's definition (where compilers differ on the line
+// of a multi-line initializer).
+// CAPTURE: DslError: {{.*}}errors.cpp:{{[0-9]+}}: a value of another kernel or callable is used in @kernel_{{[0-9]+}}; pass it as an argument instead of capturing it
 LUISA_DSL_TEST(captured_value) {
   std::optional<Expr<float>> leaked;
   Callable c{[&](Float x) {

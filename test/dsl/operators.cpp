@@ -9,16 +9,20 @@
 using namespace luisa;
 using namespace luisa::compute;
 
+// C++ leaves the order of operand evaluation of overloaded operators
+// unspecified, so sibling sub-expressions are checked as a DAG.
 // ARITH-LABEL: luisa.callable @arithmetic
-// ARITH:         %[[SUM:.*]] = arith.addf %{{.*}}, %{{.*}} : f32
-// ARITH:         %[[PRODUCT:.*]] = arith.mulf %{{.*}}, %{{.*}} : f32
-// ARITH:         %[[QUOTIENT:.*]] = arith.divf %[[PRODUCT]], %{{.*}} : f32
+// ARITH-DAG:     %[[SUM:.*]] = arith.addf %{{.*}}, %{{.*}} : f32
+// ARITH-DAG:     %[[PRODUCT:.*]] = arith.mulf %{{.*}}, %{{.*}} : f32
+// ARITH-DAG:     %[[QUOTIENT:.*]] = arith.divf %[[PRODUCT]], %{{.*}} : f32
 // ARITH:         %[[DIFFERENCE:.*]] = arith.subf %[[SUM]], %[[QUOTIENT]] : f32
 // ARITH:         arith.negf %[[DIFFERENCE]] : f32
-// ARITH:         arith.divsi %{{.*}}, %{{.*}} : i32
-// ARITH:         arith.remsi %{{.*}}, %{{.*}} : i32
-// ARITH:         arith.divui %{{.*}}, %{{.*}} : i32
-// ARITH:         arith.remui %{{.*}}, %{{.*}} : i32
+// ARITH-DAG:     arith.divsi %{{.*}}, %{{.*}} : i32
+// ARITH-DAG:     arith.remsi %{{.*}}, %{{.*}} : i32
+// ARITH:         arith.addi
+// ARITH-DAG:     arith.divui %{{.*}}, %{{.*}} : i32
+// ARITH-DAG:     arith.remui %{{.*}}, %{{.*}} : i32
+// ARITH:         arith.addi
 // ARITH:         arith.subi %{{.*}}, %{{.*}} : i32
 LUISA_DSL_TEST(arithmetic) {
   Callable c{"arithmetic", [](Float a, Float b, Int i, Int j, UInt u, UInt v,
@@ -66,9 +70,9 @@ LUISA_DSL_TEST(promotions) {
 // CMP:         arith.cmpf une
 // CMP:         arith.cmpf oeq, %{{.*}}, %{{.*}} : vector<3xf32>
 // CMP:         luisa.all %{{.*}} : vector<3xi1>
-// CMP:         arith.andi %{{.*}}, %{{.*}} : i1
-// CMP:         %[[NOT:.*]] = arith.xori %{{.*}}, %true : i1
-// CMP:         arith.ori %{{.*}}, %[[NOT]] : i1
+// CMP-DAG:     %[[LEFT:.*]] = arith.andi %{{.*}}, %{{.*}} : i1
+// CMP-DAG:     %[[NOT:.*]] = arith.xori %{{.*}}, %true : i1
+// CMP:         arith.ori %[[LEFT]], %[[NOT]] : i1
 LUISA_DSL_TEST(comparisons) {
   Callable c{"comparisons", [](Float a, UInt u, Int i, Float3 v, Bool &r) {
     Bool lt = a < 1.f;
@@ -82,8 +86,8 @@ LUISA_DSL_TEST(comparisons) {
 }
 
 // BITS-LABEL: luisa.callable @bits
-// BITS:         %[[AND:.*]] = arith.andi %{{.*}}, %{{.*}} : i32
-// BITS:         %[[XOR:.*]] = arith.xori
+// BITS-DAG:     %[[AND:.*]] = arith.andi %{{.*}}, %{{.*}} : i32
+// BITS-DAG:     %[[XOR:.*]] = arith.xori
 // BITS:         arith.ori %[[AND]], %[[XOR]]
 // BITS:         arith.shli
 // BITS:         arith.shrui
