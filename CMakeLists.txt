@@ -62,6 +62,8 @@ endif()
 
 add_subdirectory(core)
 add_subdirectory(ir)
+add_subdirectory(passes)
+add_subdirectory(codegen)
 add_subdirectory(frontend-cpp)
 add_subdirectory(tools)
 add_subdirectory(examples)

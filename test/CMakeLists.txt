@@ -13,7 +13,7 @@ configure_file(lit.site.cfg.py.in ${CMAKE_CURRENT_BINARY_DIR}/lit.site.cfg.py @O
 
 
 # Each lit suite is a ctest entry; lit runs its files in parallel itself.
-set(LUISA_LIT_SUITES ir tools dsl)
+set(LUISA_LIT_SUITES ir passes codegen tools dsl)
 foreach(suite ${LUISA_LIT_SUITES})
   file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/${suite})
   add_test(NAME lit.${suite}

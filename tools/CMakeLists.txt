@@ -1,1 +1,2 @@
 add_subdirectory(luisa-opt)
+add_subdirectory(luisa-translate)

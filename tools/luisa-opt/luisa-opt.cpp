@@ -11,9 +11,14 @@
 //
 //===----------------------------------------------------------------------===//
 
+#include "luisa/codegen/cpu/CpuCodegen.h"
 #include "luisa/ir/LuisaDialect.h"
 #include "luisa/ir/ModuleIO.h"
+#include "luisa/passes/Passes.h"
 
+#include "mlir/Dialect/ControlFlow/IR/ControlFlow.h"
+#include "mlir/Dialect/Func/IR/FuncOps.h"
+#include "mlir/Dialect/LLVMIR/LLVMDialect.h"
 #include "mlir/IR/DialectRegistry.h"
 #include "mlir/Support/FileUtilities.h"
 #include "mlir/Tools/mlir-opt/MlirOptMain.h"
@@ -28,8 +33,11 @@ using namespace mlir;
 int main(int argc, char **argv) {
   llvm::InitLLVM initLLVM(argc, argv);
   registerTransformsPasses();
+  luisa::ir::registerLuisaPasses();
+  luisa::cpu::registerConvertLuisaToLLVMPass();
   DialectRegistry registry;
   luisa::ir::registerLuisaDialects(registry);
+  registry.insert<LLVM::LLVMDialect, cf::ControlFlowDialect, func::FuncDialect>();
 
   auto [inputFilename, outputFilename] = registerAndParseCLIOptions(
       argc, argv, "Luisa kernel IR optimizer driver\n", registry);
