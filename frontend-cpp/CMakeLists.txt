@@ -3,5 +3,5 @@
 add_library(LuisaDSL src/function_builder.cpp)
 target_include_directories(LuisaDSL PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(LuisaDSL
-  PUBLIC LuisaCore
+  PUBLIC LuisaCore LuisaRuntimeCore
   PRIVATE LuisaIR luisa_compile_options)

@@ -17,6 +17,7 @@ packages=(
   libembree-dev libopenexr-dev libstb-dev
   # Libraries the layers use instead of hand-written code.
   nlohmann-json3-dev libpugixml-dev libtinyobjloader-dev libtbb-dev libcli11-dev libfmt-dev
+  libboost-context-dev
   # Tests and benchmarks.
   libgtest-dev libbenchmark-dev
 )

@@ -9,6 +9,7 @@
 #include "luisa/dsl/builder.h"
 
 #include "luisa/ir/LuisaOps.h"
+#include "luisa/ir/ModuleIO.h"
 
 #include "mlir/IR/Builders.h"
 #include "mlir/IR/BuiltinOps.h"
@@ -606,6 +607,22 @@ const Expression *FunctionBuilder::local(const Type *type,
   auto var = init ? f.create<ir::VarOp>(value)
                   : f.create<ir::VarOp>(f.mlir_type(type));
   return f.make_expression(var.getResult(), type, true);
+}
+
+const Expression *FunctionBuilder::shared(const Type *type) {
+  Impl &f = *_impl;
+  if (f.kind != Kind::KERNEL)
+    fail(f.last_location, "shared memory can only be declared in a kernel, "
+                          "not in callable @" + f.name);
+  // The verifier wants luisa.shared directly in the kernel body: declared
+  // inside a $if or $for, it still belongs to the whole block.
+  mlir::OpBuilder top(f.context);
+  top.setInsertionPointToStart(&f.function->getRegion(0).front());
+  auto op = top.create<ir::SharedOp>(
+      f.function_location,
+      ir::RefType::get(f.context, f.mlir_type(type), ir::AddressSpace::Shared));
+  f.pending.push_back(op.getOperation());
+  return f.make_expression(op.getResult(), type, true);
 }
 
 const Expression *FunctionBuilder::load(const Expression *expression) {
@@ -1470,6 +1487,15 @@ std::string to_string(const FunctionDefinition &definition,
     flags.enableDebugInfo(/*enable=*/true, /*prettyForm=*/false);
   definition.module.get()->print(os, flags);
   return text;
+}
+
+std::string to_bytecode(const FunctionDefinition &definition) {
+  std::string bytes;
+  llvm::raw_string_ostream os(bytes);
+  if (mlir::failed(ir::writeModule(definition.module.get(), os, /*bytecode=*/true)))
+    throw DslError("cannot write the IR of @" + definition.name + " as bytecode");
+  os.flush();
+  return bytes;
 }
 
 std::string_view name_of(const FunctionDefinition &definition) noexcept {

@@ -315,6 +315,12 @@ llvm::SmallVector<KernelInfo> luisa::cpu::getKernelInfo(ModuleOp module) {
       } else {
         std::tie(arg.size, arg.alignment) = descriptorLayout(arg.kind);
       }
+      if (auto buffer = dyn_cast<BufferType>(type))
+        arg.elementStride = getTypeLayout(buffer.getElementType())->size;
+      if (auto image = dyn_cast<ImageType>(type))
+        arg.pixelKind = unsigned(image.getPixelKind());
+      if (auto volume = dyn_cast<VolumeType>(type))
+        arg.pixelKind = unsigned(volume.getPixelKind());
       offset = llvm::alignTo(offset, arg.alignment);
       arg.offset = offset;
       offset += arg.size;

@@ -189,6 +189,10 @@ public:
   const Expression *literal(const Type *type, const void *data);
   /// A new local variable, zero-initialized or initialized to `init`.
   const Expression *local(const Type *type, const Expression *init);
+  /// Block-shared memory of `type` (kernels only), declared at the top of
+  /// the kernel body wherever the DSL declares it; its content starts
+  /// undefined.
+  const Expression *shared(const Type *type);
   /// The current value of an expression (a load of an lvalue, which later
   /// stores do not change).
   const Expression *load(const Expression *expression);
@@ -293,6 +297,9 @@ private:
 /// The IR of a recorded function (and the callables it calls) as text.
 std::string to_string(const FunctionDefinition &definition,
                       bool with_locations = false);
+/// The IR of a recorded function as MLIR bytecode, with debug locations:
+/// what a backend compiles.
+std::string to_bytecode(const FunctionDefinition &definition);
 /// The symbol name of a recorded function.
 std::string_view name_of(const FunctionDefinition &definition) noexcept;
 /// True when the function is a kernel.

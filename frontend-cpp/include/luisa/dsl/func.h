@@ -17,12 +17,16 @@
 #pragma once
 
 #include "luisa/dsl/expr.h"
+#include "luisa/runtime/rhi/device_interface.h"
 
 #include <memory>
 #include <string_view>
 #include <utility>
 
 namespace luisa::compute {
+
+template <size_t N, typename... Args>
+class Shader;
 
 namespace detail {
 
@@ -263,6 +267,9 @@ class KernelBase<Dimension, void(Args...)> {
                 "kernel parameters are passed by value");
 
 public:
+  /// What Device::compile makes of this kernel.
+  using shader_type = Shader<Dimension, Args...>;
+
   template <typename Def>
     requires(!std::is_base_of_v<KernelBase, std::remove_cvref_t<Def>>)
   KernelBase(Def &&def, SourceLocation location = SourceLocation::current())
@@ -288,6 +295,11 @@ public:
   }
   [[nodiscard]] std::string dump(bool locations = false) const {
     return to_string(*_definition, locations);
+  }
+  /// The kernel's IR for a backend.
+  [[nodiscard]] ShaderModule shader_module() const {
+    return ShaderModule{std::string(name_of(*_definition)), Dimension,
+                        to_bytecode(*_definition)};
   }
 
 private:

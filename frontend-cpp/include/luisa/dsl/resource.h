@@ -188,6 +188,37 @@ struct Var<T> : Expr<T> {
   Var &operator=(const Var &) = delete;
 };
 
+/// Block-shared memory: `size` elements of T that the threads of a block
+/// share, indexed like an array. Declared anywhere in a kernel, it lives for
+/// the whole block; its content starts undefined. Use barrier() between the
+/// writes of one thread and the reads of another.
+///
+///   Shared<float> tile{256};
+///   tile[thread_id().x] = x;
+///   barrier();
+template <typename T>
+class Shared {
+public:
+  explicit Shared(uint32_t size, SourceLocation location = SourceLocation::current())
+      : _size{size},
+        _expression{detail::builder()->shared(Type::array(Type::of<T>(), size))} {
+    detail::builder()->mark(location);
+  }
+  Shared(const Shared &) = delete;
+  Shared &operator=(const Shared &) = delete;
+
+  template <typename I>
+    requires detail::index_like<I>
+  [[nodiscard]] Ref<T> operator[](const I &index) const {
+    return detail::element_at<T, true>(_expression, index);
+  }
+  [[nodiscard]] uint32_t size() const noexcept { return _size; }
+
+private:
+  uint32_t _size;
+  const detail::Expression *_expression;
+};
+
 template <typename T>
 using BufferVar = Var<Buffer<T>>;
 template <typename T>

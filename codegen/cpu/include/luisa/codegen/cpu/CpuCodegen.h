@@ -45,6 +45,10 @@ struct ArgumentInfo {
   uint64_t offset = 0;
   uint64_t size = 0;
   uint64_t alignment = 1;
+  /// Buffers: the size of an element in the kernel's layout.
+  uint64_t elementStride = 0;
+  /// Images and volumes: how texels are read (0 float, 1 int, 2 uint).
+  unsigned pixelKind = 0;
 };
 
 /// A compiled kernel's interface: its entry point and its argument layout.

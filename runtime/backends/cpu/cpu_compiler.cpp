@@ -1,0 +1,179 @@
+//===- cpu_compiler.cpp - kernels to machine code with ORC LLJIT ----------===//
+
+#include "cpu_device.h"
+
+#include "luisa/ir/LuisaDialect.h"
+#include "luisa/ir/LuisaOps.h"
+#include "luisa/ir/ModuleIO.h"
+#include "luisa/runtime/error.h"
+
+#include "mlir/IR/Diagnostics.h"
+#include "mlir/IR/MLIRContext.h"
+
+#include "llvm/ExecutionEngine/Orc/ExecutionUtils.h"
+#include "llvm/ExecutionEngine/Orc/JITTargetMachineBuilder.h"
+#include "llvm/ExecutionEngine/Orc/LLJIT.h"
+#include "llvm/ExecutionEngine/Orc/ThreadSafeModule.h"
+#include "llvm/IR/LLVMContext.h"
+#include "llvm/IR/Module.h"
+#include "llvm/Support/MemoryBuffer.h"
+#include "llvm/Support/SourceMgr.h"
+#include "llvm/Support/TargetSelect.h"
+
+namespace luisa::compute::cpu {
+
+namespace {
+
+std::string to_string(llvm::Error error) {
+  std::string message;
+  llvm::handleAllErrors(std::move(error), [&](const llvm::ErrorInfoBase &e) {
+    message += e.message();
+  });
+  return message;
+}
+
+/// "@symbol (defined at file:line)" for messages about a kernel.
+std::string display_name(luisa::ir::KernelOp kernel) {
+  std::string name = "@" + kernel.getSymName().str();
+  if (auto file = mlir::dyn_cast<mlir::FileLineColLoc>(kernel.getLoc()))
+    name += " (defined at " + file.getFilename().str() + ":" +
+            std::to_string(file.getLine()) + ")";
+  return name;
+}
+
+/// The functions compiled kernels call, by name.
+llvm::orc::SymbolMap runtime_symbols(llvm::orc::LLJIT &jit) {
+  llvm::orc::SymbolMap symbols;
+  auto define = [&](const char *name, auto *function) {
+    symbols[jit.mangleAndIntern(name)] = {
+        llvm::orc::ExecutorAddr::fromPtr(function),
+        llvm::JITSymbolFlags::Exported | llvm::JITSymbolFlags::Callable};
+  };
+  namespace abi = luisa::cpu::abi;
+  define(abi::kBarrierFunction, &luisa_cpu_barrier);
+  define(abi::kBoundsErrorFunction, &luisa_cpu_bounds_error);
+  define(abi::kImageReadFloatFunction, &luisa_cpu_image_read_float);
+  define(abi::kImageReadIntFunction, &luisa_cpu_image_read_int);
+  define(abi::kImageWriteFloatFunction, &luisa_cpu_image_write_float);
+  define(abi::kImageWriteIntFunction, &luisa_cpu_image_write_int);
+  return symbols;
+}
+
+} // namespace
+
+CpuDevice::CpuDevice() = default;
+
+CpuDevice::~CpuDevice() noexcept {
+  // Streams first: their workers may still run kernels of the shaders; then
+  // the shaders release their code from the JIT.
+  std::unordered_map<uint64_t, std::shared_ptr<CpuStream>> streams;
+  std::unordered_map<uint64_t, std::shared_ptr<CpuShader>> shaders;
+  {
+    std::unique_lock lock{_mutex};
+    streams.swap(_streams);
+    shaders.swap(_shaders);
+  }
+  streams.clear();
+  shaders.clear();
+}
+
+CpuShader::~CpuShader() {
+  if (jit && library)
+    llvm::consumeError(jit->getExecutionSession().removeJITDylib(*library));
+}
+
+ResourceCreationInfo CpuDevice::create_shader(const ShaderModule &module,
+                                              const ShaderOption &option) {
+  std::string where = "kernel @" + module.kernel_symbol;
+  mlir::DialectRegistry registry;
+  luisa::ir::registerLuisaDialects(registry);
+  mlir::MLIRContext context(registry,
+                            mlir::MLIRContext::Threading::DISABLED);
+  std::string diagnostics;
+  mlir::ScopedDiagnosticHandler handler(&context, [&](mlir::Diagnostic &d) {
+    llvm::raw_string_ostream os(diagnostics);
+    os << "\n  " << d.getLocation() << ": " << d;
+    return mlir::success();
+  });
+
+  llvm::SourceMgr sources;
+  sources.AddNewSourceBuffer(
+      llvm::MemoryBuffer::getMemBuffer(module.bytecode, module.kernel_symbol,
+                                       /*RequiresNullTerminator=*/false),
+      llvm::SMLoc());
+  mlir::OwningOpRef<mlir::ModuleOp> ir = luisa::ir::parseModule(sources, &context);
+  if (!ir)
+    throw RuntimeError(where + ": the kernel's IR is invalid:" + diagnostics);
+
+  auto kernel = ir->lookupSymbol<luisa::ir::KernelOp>(module.kernel_symbol);
+  if (!kernel)
+    throw RuntimeError(where + ": the module holds no such kernel");
+  auto shader = std::make_shared<CpuShader>();
+  shader->display_name = display_name(kernel);
+  for (luisa::cpu::KernelInfo &info : luisa::cpu::getKernelInfo(*ir))
+    if (info.name == module.kernel_symbol)
+      shader->info = std::move(info);
+
+  luisa::cpu::CodegenOptions options;
+  options.fastMath = option.fast_math;
+  options.optLevel = std::min<uint32_t>(option.opt_level, 3);
+  options.boundsChecks = option.bounds_checks;
+  auto llvm_context = std::make_unique<llvm::LLVMContext>();
+  std::unique_ptr<llvm::Module> llvm_module =
+      luisa::cpu::translateToLLVMIR(*ir, *llvm_context, options);
+  if (!llvm_module)
+    throw RuntimeError("cannot compile kernel " + shader->display_name +
+                       " for the cpu:" + diagnostics);
+  luisa::cpu::optimizeModule(*llvm_module, options.optLevel, nullptr);
+
+  std::lock_guard lock{_jit_mutex};
+  if (!_jit) {
+    auto target = llvm::orc::JITTargetMachineBuilder::detectHost();
+    if (!target)
+      throw RuntimeError("cannot target the host CPU: " +
+                         to_string(target.takeError()));
+    target->setCodeGenOptLevel(llvm::CodeGenOptLevel::Aggressive);
+    auto jit = llvm::orc::LLJITBuilder()
+                   .setJITTargetMachineBuilder(std::move(*target))
+                   .create();
+    if (!jit)
+      throw RuntimeError("cannot create the JIT: " + to_string(jit.takeError()));
+    _jit = std::move(*jit);
+  }
+  // One library per shader: kernels of different shaders may share names.
+  auto library = _jit->createJITDylib("shader" + std::to_string(_library_counter++));
+  if (!library)
+    throw RuntimeError(where + ": " + to_string(library.takeError()));
+  llvm::orc::JITDylib &dylib = *library;
+  if (auto error = dylib.define(llvm::orc::absoluteSymbols(runtime_symbols(*_jit))))
+    throw RuntimeError(where + ": " + to_string(std::move(error)));
+  // libm for the transcendental functions.
+  auto process = llvm::orc::DynamicLibrarySearchGenerator::GetForCurrentProcess(
+      _jit->getDataLayout().getGlobalPrefix());
+  if (!process)
+    throw RuntimeError(where + ": " + to_string(process.takeError()));
+  dylib.addGenerator(std::move(*process));
+  if (auto error = _jit->addIRModule(
+          dylib, llvm::orc::ThreadSafeModule(std::move(llvm_module),
+                                             std::move(llvm_context))))
+    throw RuntimeError(where + ": " + to_string(std::move(error)));
+  auto entry = _jit->lookup(dylib, shader->info.entrySymbol);
+  if (!entry)
+    throw RuntimeError("cannot compile kernel " + shader->display_name +
+                       " for the cpu: " + to_string(entry.takeError()));
+  if (shader->info.usesBarrier)
+    shader->thread_entry = entry->toPtr<luisa::cpu::ThreadEntry>();
+  else
+    shader->block_entry = entry->toPtr<luisa::cpu::BlockRangeEntry>();
+  shader->library = &dylib;
+  shader->jit = _jit.get();
+
+  uint64_t handle = next_handle();
+  {
+    std::unique_lock table_lock{_mutex};
+    _shaders.emplace(handle, shader);
+  }
+  return {handle, nullptr};
+}
+
+} // namespace luisa::compute::cpu

@@ -1,0 +1,492 @@
+//===- cpu_device.cpp - resources, streams and dispatches -----------------===//
+
+#include "cpu_device.h"
+
+#include "luisa/runtime/error.h"
+
+#include <oneapi/tbb/blocked_range.h>
+#include <oneapi/tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cstring>
+#include <new>
+
+namespace luisa::compute::cpu {
+
+using luisa::cpu::ArgumentInfo;
+namespace abi = luisa::cpu;
+
+namespace {
+
+constexpr std::align_val_t kAllocationAlignment{64};
+
+std::byte *allocate_zeroed(size_t bytes) {
+  if (bytes == 0)
+    return nullptr;
+  auto *data = static_cast<std::byte *>(
+      ::operator new(bytes, kAllocationAlignment, std::nothrow));
+  if (!data)
+    throw RuntimeError("out of memory allocating " + std::to_string(bytes) +
+                       " bytes on the cpu device");
+  std::memset(data, 0, bytes);
+  return data;
+}
+
+void free_aligned(std::byte *data) {
+  if (data)
+    ::operator delete(data, kAllocationAlignment);
+}
+
+std::string range_text(size_t offset, size_t size) {
+  return "[" + std::to_string(offset) + ", " + std::to_string(offset + size) +
+         ")";
+}
+
+const char *kind_name(ArgumentInfo::Kind kind) {
+  switch (kind) {
+  case ArgumentInfo::Kind::Value:
+    return "a value";
+  case ArgumentInfo::Kind::Buffer:
+    return "a buffer";
+  case ArgumentInfo::Kind::Image:
+    return "an image";
+  case ArgumentInfo::Kind::Volume:
+    return "a volume";
+  case ArgumentInfo::Kind::Bindless:
+    return "a bindless array";
+  case ArgumentInfo::Kind::Accel:
+    return "an acceleration structure";
+  }
+  return "an argument";
+}
+
+} // namespace
+
+CpuBuffer::~CpuBuffer() { free_aligned(data); }
+
+size_t CpuTexture::size_bytes() const noexcept {
+  return size_t(size[0]) * size[1] * size[2] * pixel_storage_size(storage);
+}
+
+CpuTexture::~CpuTexture() { free_aligned(data); }
+
+//===----------------------------------------------------------------------===//
+// Dispatch state
+//===----------------------------------------------------------------------===//
+
+void DispatchState::report(std::string message) {
+  if (errors.fetch_add(1) == 0) {
+    std::lock_guard lock{mutex};
+    first_error = "kernel " + shader->display_name + ": " + message;
+  }
+}
+
+std::string DispatchState::describe_argument(const void *descriptor) const {
+  auto offset = static_cast<const std::byte *>(descriptor) - arguments;
+  for (size_t i = 0; i < shader->info.arguments.size(); ++i)
+    if (int64_t(shader->info.arguments[i].offset) == offset)
+      return "argument #" + std::to_string(i) + " (" +
+             kind_name(shader->info.arguments[i].kind) + ")";
+  return "a resource";
+}
+
+//===----------------------------------------------------------------------===//
+// Streams
+//===----------------------------------------------------------------------===//
+
+CpuStream::CpuStream() : _worker{[this] { run(); }} {}
+
+CpuStream::~CpuStream() {
+  {
+    std::unique_lock lock{_mutex};
+    _idle.wait(lock, [this] { return _queue.empty() && _running == 0; });
+    _stop = true;
+  }
+  _work.notify_all();
+  _worker.join();
+}
+
+void CpuStream::enqueue(std::vector<std::function<void()>> jobs) {
+  {
+    std::lock_guard lock{_mutex};
+    for (auto &job : jobs)
+      _queue.push_back(std::move(job));
+  }
+  _work.notify_one();
+}
+
+void CpuStream::synchronize() {
+  std::unique_lock lock{_mutex};
+  _idle.wait(lock, [this] { return _queue.empty() && _running == 0; });
+  if (_error)
+    std::rethrow_exception(std::exchange(_error, nullptr));
+}
+
+void CpuStream::run() {
+  for (;;) {
+    std::function<void()> job;
+    {
+      std::unique_lock lock{_mutex};
+      _work.wait(lock, [this] { return _stop || !_queue.empty(); });
+      if (_queue.empty())
+        return;
+      job = std::move(_queue.front());
+      _queue.pop_front();
+      ++_running;
+    }
+    std::exception_ptr error;
+    try {
+      job();
+    } catch (...) {
+      error = std::current_exception();
+    }
+    {
+      std::lock_guard lock{_mutex};
+      --_running;
+      if (error && !_error)
+        _error = error;
+    }
+    _idle.notify_all();
+  }
+}
+
+//===----------------------------------------------------------------------===//
+// Device
+//===----------------------------------------------------------------------===//
+
+template <typename T>
+std::shared_ptr<T> CpuDevice::lookup(const Table<T> &table,
+                                     uint64_t handle) const {
+  std::shared_lock lock{_mutex};
+  auto it = table.find(handle);
+  return it == table.end() ? nullptr : it->second;
+}
+
+BufferCreationInfo CpuDevice::create_buffer(size_t element_stride,
+                                            size_t element_count) {
+  if (element_stride != 0 && element_count > SIZE_MAX / element_stride)
+    throw RuntimeError("a buffer of " + std::to_string(element_count) +
+                       " elements of " + std::to_string(element_stride) +
+                       " bytes is too large");
+  auto buffer = std::make_shared<CpuBuffer>();
+  buffer->size_bytes = element_stride * element_count;
+  buffer->element_stride = element_stride;
+  buffer->data = allocate_zeroed(buffer->size_bytes);
+  uint64_t handle = next_handle();
+  BufferCreationInfo info{handle, buffer->data, element_stride,
+                          buffer->size_bytes};
+  std::unique_lock lock{_mutex};
+  _buffers.emplace(handle, std::move(buffer));
+  return info;
+}
+
+void CpuDevice::destroy_buffer(uint64_t handle) noexcept {
+  std::unique_lock lock{_mutex};
+  _buffers.erase(handle);
+}
+
+ResourceCreationInfo CpuDevice::create_texture(PixelStorage storage,
+                                               uint32_t dimension,
+                                               uint32_t width, uint32_t height,
+                                               uint32_t depth) {
+  if (width == 0 || height == 0 || depth == 0)
+    throw RuntimeError("cannot create an image or volume of size " +
+                       std::to_string(width) + " x " + std::to_string(height) +
+                       " x " + std::to_string(depth));
+  auto texture = std::make_shared<CpuTexture>();
+  texture->storage = storage;
+  texture->dimension = dimension;
+  texture->size[0] = width;
+  texture->size[1] = height;
+  texture->size[2] = depth;
+  texture->data = allocate_zeroed(texture->size_bytes());
+  uint64_t handle = next_handle();
+  ResourceCreationInfo info{handle, texture->data};
+  std::unique_lock lock{_mutex};
+  _textures.emplace(handle, std::move(texture));
+  return info;
+}
+
+void CpuDevice::destroy_texture(uint64_t handle) noexcept {
+  std::unique_lock lock{_mutex};
+  _textures.erase(handle);
+}
+
+ResourceCreationInfo CpuDevice::create_stream() {
+  auto stream = std::make_shared<CpuStream>();
+  uint64_t handle = next_handle();
+  std::unique_lock lock{_mutex};
+  _streams.emplace(handle, std::move(stream));
+  return {handle, nullptr};
+}
+
+void CpuDevice::destroy_stream(uint64_t handle) noexcept {
+  std::shared_ptr<CpuStream> stream;
+  {
+    std::unique_lock lock{_mutex};
+    auto it = _streams.find(handle);
+    if (it == _streams.end())
+      return;
+    stream = std::move(it->second);
+    _streams.erase(it);
+  }
+  // Joined here, outside the lock: the worker may still finish its queue.
+  stream.reset();
+}
+
+void CpuDevice::destroy_shader(uint64_t handle) noexcept {
+  std::unique_lock lock{_mutex};
+  _shaders.erase(handle);
+}
+
+void CpuDevice::dispatch(uint64_t stream_handle, CommandList &&list) {
+  std::shared_ptr<CpuStream> stream = lookup(_streams, stream_handle);
+  if (!stream)
+    throw RuntimeError("dispatch to a stream that was destroyed");
+  std::vector<std::function<void()>> jobs;
+  jobs.reserve(list.commands().size() + list.callbacks().size());
+  for (auto &command : list.commands())
+    jobs.push_back(prepare(*command));
+  for (auto &callback : list.callbacks())
+    jobs.push_back(std::move(callback));
+  stream->enqueue(std::move(jobs));
+}
+
+void CpuDevice::synchronize_stream(uint64_t stream_handle) {
+  std::shared_ptr<CpuStream> stream = lookup(_streams, stream_handle);
+  if (!stream)
+    throw RuntimeError("synchronizing a stream that was destroyed");
+  stream->synchronize();
+}
+
+std::function<void()> CpuDevice::prepare(Command &command) {
+  auto buffer_or_throw = [&](uint64_t handle, const char *what) {
+    std::shared_ptr<CpuBuffer> buffer = lookup(_buffers, handle);
+    if (!buffer)
+      throw RuntimeError(std::string(what) +
+                         ": the buffer was destroyed or never created");
+    return buffer;
+  };
+  auto check_range = [](const CpuBuffer &buffer, size_t offset, size_t size,
+                        const char *what) {
+    if (offset > buffer.size_bytes || size > buffer.size_bytes - offset)
+      throw RuntimeError(std::string(what) + " of bytes " +
+                         range_text(offset, size) + " exceeds the buffer's " +
+                         std::to_string(buffer.size_bytes) + " bytes");
+  };
+  auto texture_or_throw = [&](uint64_t handle, const char *what) {
+    std::shared_ptr<CpuTexture> texture = lookup(_textures, handle);
+    if (!texture)
+      throw RuntimeError(std::string(what) +
+                         ": the image was destroyed or never created");
+    return texture;
+  };
+
+  switch (command.tag()) {
+  case Command::Tag::BUFFER_UPLOAD: {
+    auto &c = static_cast<BufferUploadCommand &>(command);
+    auto buffer = buffer_or_throw(c.handle(), "buffer upload");
+    check_range(*buffer, c.offset(), c.size(), "buffer upload");
+    if (c.size() && !c.data())
+      throw RuntimeError("buffer upload from a null host pointer");
+    return [buffer, offset = c.offset(), size = c.size(), data = c.data()] {
+      if (size)
+        std::memcpy(buffer->data + offset, data, size);
+    };
+  }
+  case Command::Tag::BUFFER_DOWNLOAD: {
+    auto &c = static_cast<BufferDownloadCommand &>(command);
+    auto buffer = buffer_or_throw(c.handle(), "buffer download");
+    check_range(*buffer, c.offset(), c.size(), "buffer download");
+    if (c.size() && !c.data())
+      throw RuntimeError("buffer download to a null host pointer");
+    return [buffer, offset = c.offset(), size = c.size(), data = c.data()] {
+      if (size)
+        std::memcpy(data, buffer->data + offset, size);
+    };
+  }
+  case Command::Tag::BUFFER_COPY: {
+    auto &c = static_cast<BufferCopyCommand &>(command);
+    auto src = buffer_or_throw(c.src_handle(), "buffer copy (source)");
+    auto dst = buffer_or_throw(c.dst_handle(), "buffer copy (destination)");
+    check_range(*src, c.src_offset(), c.size(), "buffer copy (source)");
+    check_range(*dst, c.dst_offset(), c.size(), "buffer copy (destination)");
+    return [src, dst, so = c.src_offset(), dso = c.dst_offset(),
+            size = c.size()] {
+      if (size)
+        std::memmove(dst->data + dso, src->data + so, size);
+    };
+  }
+  case Command::Tag::TEXTURE_UPLOAD: {
+    auto &c = static_cast<TextureUploadCommand &>(command);
+    auto texture = texture_or_throw(c.handle(), "image upload");
+    if (!c.data())
+      throw RuntimeError("image upload from a null host pointer");
+    return [texture, data = c.data()] {
+      std::memcpy(texture->data, data, texture->size_bytes());
+    };
+  }
+  case Command::Tag::TEXTURE_DOWNLOAD: {
+    auto &c = static_cast<TextureDownloadCommand &>(command);
+    auto texture = texture_or_throw(c.handle(), "image download");
+    if (!c.data())
+      throw RuntimeError("image download to a null host pointer");
+    return [texture, data = c.data()] {
+      std::memcpy(data, texture->data, texture->size_bytes());
+    };
+  }
+  case Command::Tag::SHADER_DISPATCH:
+    return prepare_dispatch(static_cast<ShaderDispatchCommand &>(command));
+  }
+  throw RuntimeError("unknown command");
+}
+
+namespace {
+
+/// The argument buffer of one dispatch, aligned for every descriptor.
+struct ArgumentBuffer {
+  explicit ArgumentBuffer(size_t size)
+      : data{static_cast<std::byte *>(::operator new(
+            std::max<size_t>(size, 16), std::align_val_t{16}))} {
+    std::memset(data, 0, std::max<size_t>(size, 16));
+  }
+  ~ArgumentBuffer() { ::operator delete(data, std::align_val_t{16}); }
+  ArgumentBuffer(const ArgumentBuffer &) = delete;
+  ArgumentBuffer &operator=(const ArgumentBuffer &) = delete;
+  std::byte *data;
+};
+
+bool storage_matches(PixelStorage storage, unsigned pixel_kind) {
+  bool float_only = storage >= PixelStorage::HALF1;
+  bool int_only = storage >= PixelStorage::INT1 && storage <= PixelStorage::INT4;
+  return pixel_kind == 0 ? !int_only : !float_only;
+}
+
+} // namespace
+
+std::function<void()>
+CpuDevice::prepare_dispatch(ShaderDispatchCommand &command) {
+  std::shared_ptr<CpuShader> shader = lookup(_shaders, command.shader());
+  if (!shader)
+    throw RuntimeError("kernel @" + command.kernel_name() +
+                       ": the shader was destroyed");
+  const luisa::cpu::KernelInfo &info = shader->info;
+  auto fail = [&](size_t index, const std::string &message) -> RuntimeError {
+    return RuntimeError("kernel " + shader->display_name + ": argument #" +
+                        std::to_string(index) + " " + message);
+  };
+  const auto &arguments = command.arguments();
+  if (arguments.size() != info.arguments.size())
+    throw RuntimeError("kernel " + shader->display_name + " takes " +
+                       std::to_string(info.arguments.size()) +
+                       " arguments, the dispatch passes " +
+                       std::to_string(arguments.size()));
+
+  auto buffer = std::make_shared<ArgumentBuffer>(info.argumentBufferSize);
+  std::vector<std::shared_ptr<void>> keep_alive;
+  for (size_t i = 0; i < arguments.size(); ++i) {
+    const ShaderDispatchCommand::Argument &arg = arguments[i];
+    const ArgumentInfo &expected = info.arguments[i];
+    std::byte *slot = buffer->data + expected.offset;
+    switch (expected.kind) {
+    case ArgumentInfo::Kind::Value: {
+      if (arg.tag != ShaderDispatchCommand::Argument::Tag::UNIFORM)
+        throw fail(i, "must be a value");
+      if (arg.size != expected.size)
+        throw fail(i, "has " + std::to_string(arg.size) +
+                          " bytes, the kernel expects " +
+                          std::to_string(expected.size));
+      std::memcpy(slot, command.uniform_data() + arg.offset, arg.size);
+      break;
+    }
+    case ArgumentInfo::Kind::Buffer: {
+      if (arg.tag != ShaderDispatchCommand::Argument::Tag::BUFFER)
+        throw fail(i, "must be a buffer");
+      std::shared_ptr<CpuBuffer> b = lookup(_buffers, arg.handle);
+      if (!b)
+        throw fail(i, "is a buffer that was destroyed");
+      if (arg.stride != expected.elementStride)
+        throw fail(i, "has elements of " + std::to_string(arg.stride) +
+                          " bytes, the kernel's have " +
+                          std::to_string(expected.elementStride));
+      if (arg.offset > b->size_bytes || arg.size > b->size_bytes - arg.offset)
+        throw fail(i, "views bytes " + range_text(arg.offset, arg.size) +
+                          " of a buffer of " + std::to_string(b->size_bytes));
+      abi::BufferDescriptor descriptor{b->data + arg.offset,
+                                       arg.stride ? arg.size / arg.stride : 0};
+      std::memcpy(slot, &descriptor, sizeof(descriptor));
+      keep_alive.push_back(std::move(b));
+      break;
+    }
+    case ArgumentInfo::Kind::Image:
+    case ArgumentInfo::Kind::Volume: {
+      if (arg.tag != ShaderDispatchCommand::Argument::Tag::TEXTURE)
+        throw fail(i, std::string("must be ") + kind_name(expected.kind));
+      std::shared_ptr<CpuTexture> t = lookup(_textures, arg.handle);
+      if (!t)
+        throw fail(i, "is an image that was destroyed");
+      uint32_t dimension = expected.kind == ArgumentInfo::Kind::Image ? 2 : 3;
+      if (t->dimension != dimension)
+        throw fail(i, std::string("must be ") + kind_name(expected.kind));
+      if (!storage_matches(t->storage, expected.pixelKind))
+        throw fail(i, "has a pixel storage the kernel's texel type cannot use");
+      abi::ImageDescriptor descriptor{};
+      descriptor.data = t->data;
+      std::copy(std::begin(t->size), std::end(t->size), descriptor.size);
+      descriptor.storage = static_cast<abi::PixelStorage>(t->storage);
+      descriptor.kind = static_cast<abi::PixelKind>(expected.pixelKind);
+      std::memcpy(slot, &descriptor, sizeof(descriptor));
+      keep_alive.push_back(std::move(t));
+      break;
+    }
+    default:
+      throw fail(i, std::string("is ") + kind_name(expected.kind) +
+                        ", which the cpu backend does not support yet");
+    }
+  }
+
+  std::array<uint32_t, 3> size = command.dispatch_size();
+  abi::LaunchConfig launch{};
+  uint64_t blocks = 1;
+  for (int d = 0; d < 3; ++d) {
+    launch.dispatch_size[d] = size[d];
+    launch.block_size[d] = info.blockSize[d];
+    launch.grid_size[d] = (size[d] + info.blockSize[d] - 1) / info.blockSize[d];
+    blocks *= launch.grid_size[d];
+  }
+  if (blocks > UINT32_MAX)
+    throw RuntimeError("kernel " + shader->display_name + ": a dispatch of " +
+                       std::to_string(blocks) + " blocks is too large");
+
+  return [shader, buffer, keep_alive = std::move(keep_alive), launch,
+          blocks]() mutable {
+    DispatchState state;
+    state.shader = shader.get();
+    state.arguments = buffer->data;
+    launch.dispatch = &state;
+    const void *arguments = buffer->data;
+    auto range = tbb::blocked_range<uint32_t>(0, uint32_t(blocks));
+    if (shader->thread_entry) {
+      tbb::parallel_for(range, [&](const tbb::blocked_range<uint32_t> &r) {
+        run_blocks_with_barriers(*shader, arguments, launch, r.begin(),
+                                 r.end());
+      });
+    } else {
+      tbb::parallel_for(range, [&](const tbb::blocked_range<uint32_t> &r) {
+        shader->block_entry(arguments, &launch, r.begin(), r.end());
+      });
+    }
+    if (uint64_t errors = state.errors.load()) {
+      std::string message = state.first_error;
+      if (errors > 1)
+        message += " (and " + std::to_string(errors - 1) + " more)";
+      throw RuntimeError(message);
+    }
+  };
+}
+
+std::shared_ptr<DeviceInterface> create_device(const Context &) {
+  return std::make_shared<CpuDevice>();
+}
+
+} // namespace luisa::compute::cpu

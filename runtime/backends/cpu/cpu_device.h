@@ -1,0 +1,155 @@
+//===- cpu_device.h - the CPU backend ---------------------------*- C++ -*-===//
+//
+// Kernels are compiled by codegen/cpu and ORC LLJIT; a dispatch runs its
+// blocks in parallel on a oneTBB thread pool (every core); a kernel with
+// barriers runs each block's threads as fibers (Boost.Context) that switch at
+// every barrier. Each stream has a worker thread that runs its commands in
+// order. Resources are reference-counted, so a command that was accepted
+// keeps what it uses alive until it has run.
+//
+//===----------------------------------------------------------------------===//
+
+#pragma once
+
+#include "luisa/codegen/cpu/ABI.h"
+#include "luisa/codegen/cpu/CpuCodegen.h"
+#include "luisa/runtime/rhi/device_interface.h"
+
+#include <atomic>
+#include <condition_variable>
+#include <deque>
+#include <exception>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <shared_mutex>
+#include <string>
+#include <thread>
+#include <unordered_map>
+#include <vector>
+
+namespace llvm::orc {
+class LLJIT;
+class JITDylib;
+} // namespace llvm::orc
+
+namespace luisa::compute {
+class Context;
+} // namespace luisa::compute
+
+namespace luisa::compute::cpu {
+
+struct CpuBuffer {
+  std::byte *data = nullptr;
+  size_t size_bytes = 0;
+  size_t element_stride = 0;
+  ~CpuBuffer();
+};
+
+struct CpuTexture {
+  std::byte *data = nullptr;
+  PixelStorage storage;
+  uint32_t dimension;
+  uint32_t size[3];
+  [[nodiscard]] size_t size_bytes() const noexcept;
+  ~CpuTexture();
+};
+
+struct CpuShader {
+  luisa::cpu::KernelInfo info;
+  /// The kernel's symbol and where it was defined, for error messages.
+  std::string display_name;
+  luisa::cpu::BlockRangeEntry block_entry = nullptr;
+  luisa::cpu::ThreadEntry thread_entry = nullptr;
+  /// The shader's machine code, released with the shader.
+  llvm::orc::LLJIT *jit = nullptr;
+  llvm::orc::JITDylib *library = nullptr;
+  ~CpuShader();
+};
+
+/// What a running dispatch shares with the kernel runtime functions (through
+/// ThreadContext::dispatch): where its arguments are, for error reports.
+struct DispatchState {
+  const CpuShader *shader = nullptr;
+  const std::byte *arguments = nullptr;
+  std::vector<std::string> argument_sizes;
+  std::atomic<uint64_t> errors{0};
+  std::mutex mutex;
+  std::string first_error;
+
+  void report(std::string message);
+  /// Names the kernel argument whose descriptor is at `descriptor`.
+  [[nodiscard]] std::string describe_argument(const void *descriptor) const;
+};
+
+class CpuStream {
+public:
+  CpuStream();
+  ~CpuStream();
+  void enqueue(std::vector<std::function<void()>> jobs);
+  void synchronize();
+
+private:
+  void run();
+
+  std::mutex _mutex;
+  std::condition_variable _work, _idle;
+  std::deque<std::function<void()>> _queue;
+  size_t _running = 0;
+  bool _stop = false;
+  std::exception_ptr _error;
+  std::thread _worker;
+};
+
+class CpuDevice final : public DeviceInterface {
+public:
+  CpuDevice();
+  ~CpuDevice() noexcept override;
+
+  std::string_view backend_name() const noexcept override { return "cpu"; }
+
+  BufferCreationInfo create_buffer(size_t element_stride,
+                                   size_t element_count) override;
+  void destroy_buffer(uint64_t handle) noexcept override;
+  ResourceCreationInfo create_texture(PixelStorage storage, uint32_t dimension,
+                                      uint32_t width, uint32_t height,
+                                      uint32_t depth) override;
+  void destroy_texture(uint64_t handle) noexcept override;
+  ResourceCreationInfo create_stream() override;
+  void destroy_stream(uint64_t handle) noexcept override;
+  void dispatch(uint64_t stream, CommandList &&list) override;
+  void synchronize_stream(uint64_t stream) override;
+  ResourceCreationInfo create_shader(const ShaderModule &module,
+                                     const ShaderOption &option) override;
+  void destroy_shader(uint64_t handle) noexcept override;
+
+private:
+  template <typename T>
+  using Table = std::unordered_map<uint64_t, std::shared_ptr<T>>;
+
+  template <typename T>
+  std::shared_ptr<T> lookup(const Table<T> &table, uint64_t handle) const;
+  std::function<void()> prepare(Command &command);
+  std::function<void()> prepare_dispatch(ShaderDispatchCommand &command);
+
+  uint64_t next_handle() noexcept { return _next_handle.fetch_add(1); }
+
+  std::atomic<uint64_t> _next_handle{1};
+  // Declared before the tables: shaders release their code from it.
+  std::mutex _jit_mutex;
+  std::unique_ptr<llvm::orc::LLJIT> _jit;
+  uint64_t _library_counter = 0;
+
+  mutable std::shared_mutex _mutex;
+  Table<CpuBuffer> _buffers;
+  Table<CpuTexture> _textures;
+  Table<CpuStream> _streams;
+  Table<CpuShader> _shaders;
+};
+
+/// Runs the blocks [begin, end) of a kernel with barriers.
+void run_blocks_with_barriers(const CpuShader &shader, const void *arguments,
+                              const luisa::cpu::LaunchConfig &launch,
+                              uint32_t begin, uint32_t end);
+
+} // namespace luisa::compute::cpu

@@ -1,0 +1,89 @@
+//===- device.h - a compute device ------------------------------*- C++ -*-===//
+//
+//   Context context{argv[0]};
+//   Device device = context.create_device("cpu");
+//   Buffer<float> buffer = device.create_buffer<float>(1024);
+//   Stream stream = device.create_stream();
+//   auto shader = device.compile(kernel);
+//
+//===----------------------------------------------------------------------===//
+
+#pragma once
+
+#include "luisa/runtime/buffer.h"
+#include "luisa/runtime/image.h"
+#include "luisa/runtime/shader.h"
+#include "luisa/runtime/stream.h"
+
+#include <memory>
+#include <string_view>
+
+namespace luisa::compute {
+
+class Device {
+public:
+  explicit Device(std::shared_ptr<DeviceInterface> impl) noexcept
+      : _impl{std::move(impl)} {}
+
+  [[nodiscard]] std::string_view backend_name() const noexcept {
+    return _impl->backend_name();
+  }
+  [[nodiscard]] DeviceInterface *impl() const noexcept { return _impl.get(); }
+
+  template <typename T>
+  [[nodiscard]] Buffer<T> create_buffer(size_t size) {
+    return Buffer<T>{_impl, _impl->create_buffer(sizeof(T), size), size};
+  }
+
+  template <typename T>
+  [[nodiscard]] Image<T> create_image(PixelStorage storage, uint32_t width,
+                                      uint32_t height) {
+    check_storage<T>(storage);
+    return Image<T>{_impl,
+                    _impl->create_texture(storage, 2, width, height, 1).handle,
+                    storage,
+                    {width, height}};
+  }
+  template <typename T>
+  [[nodiscard]] Image<T> create_image(PixelStorage storage,
+                                      Vector<uint, 2> size) {
+    return create_image<T>(storage, size.x, size.y);
+  }
+
+  template <typename T>
+  [[nodiscard]] Volume<T> create_volume(PixelStorage storage, uint32_t width,
+                                        uint32_t height, uint32_t depth) {
+    check_storage<T>(storage);
+    return Volume<T>{
+        _impl, _impl->create_texture(storage, 3, width, height, depth).handle,
+        storage, {width, height, depth}};
+  }
+
+  [[nodiscard]] Stream create_stream() {
+    return Stream{_impl, _impl->create_stream().handle};
+  }
+
+  /// Compiles a Kernel1D/2D/3D (see luisa/dsl/func.h) into a Shader.
+  template <typename Kernel>
+    requires requires(const Kernel &k) {
+      typename Kernel::shader_type;
+      { k.shader_module() } -> std::convertible_to<ShaderModule>;
+    }
+  [[nodiscard]] typename Kernel::shader_type
+  compile(const Kernel &kernel, const ShaderOption &option = {}) {
+    return typename Kernel::shader_type{_impl, kernel.shader_module(), option};
+  }
+
+private:
+  template <typename T>
+  static void check_storage(PixelStorage storage) {
+    if (!pixel_storage_compatible<T>(storage))
+      throw RuntimeError(std::is_same_v<T, float>
+                             ? "float images cannot use INT storage"
+                             : "integer images cannot use HALF or FLOAT storage");
+  }
+
+  std::shared_ptr<DeviceInterface> _impl;
+};
+
+} // namespace luisa::compute

@@ -1,0 +1,212 @@
+//===- command.h - commands and command lists -------------------*- C++ -*-===//
+//
+// Commands are what streams execute: copies between host and device memory,
+// copies between resources and kernel dispatches. They name resources by
+// handle; a backend resolves and validates them when the list is dispatched.
+//
+//===----------------------------------------------------------------------===//
+
+#pragma once
+
+#include "luisa/runtime/rhi/pixel.h"
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace luisa::compute {
+
+inline constexpr uint64_t invalid_resource_handle = ~uint64_t{0};
+
+class Command {
+public:
+  enum class Tag : uint8_t {
+    BUFFER_UPLOAD,
+    BUFFER_DOWNLOAD,
+    BUFFER_COPY,
+    TEXTURE_UPLOAD,
+    TEXTURE_DOWNLOAD,
+    SHADER_DISPATCH,
+  };
+  virtual ~Command() noexcept = default;
+  [[nodiscard]] Tag tag() const noexcept { return _tag; }
+
+protected:
+  explicit Command(Tag tag) noexcept : _tag{tag} {}
+
+private:
+  Tag _tag;
+};
+
+/// Host memory -> buffer bytes [offset, offset + size).
+class BufferUploadCommand final : public Command {
+public:
+  BufferUploadCommand(uint64_t handle, size_t offset, size_t size,
+                      const void *data) noexcept
+      : Command{Tag::BUFFER_UPLOAD}, _handle{handle}, _offset{offset},
+        _size{size}, _data{data} {}
+  [[nodiscard]] uint64_t handle() const noexcept { return _handle; }
+  [[nodiscard]] size_t offset() const noexcept { return _offset; }
+  [[nodiscard]] size_t size() const noexcept { return _size; }
+  [[nodiscard]] const void *data() const noexcept { return _data; }
+
+private:
+  uint64_t _handle;
+  size_t _offset, _size;
+  const void *_data;
+};
+
+/// Buffer bytes [offset, offset + size) -> host memory.
+class BufferDownloadCommand final : public Command {
+public:
+  BufferDownloadCommand(uint64_t handle, size_t offset, size_t size,
+                        void *data) noexcept
+      : Command{Tag::BUFFER_DOWNLOAD}, _handle{handle}, _offset{offset},
+        _size{size}, _data{data} {}
+  [[nodiscard]] uint64_t handle() const noexcept { return _handle; }
+  [[nodiscard]] size_t offset() const noexcept { return _offset; }
+  [[nodiscard]] size_t size() const noexcept { return _size; }
+  [[nodiscard]] void *data() const noexcept { return _data; }
+
+private:
+  uint64_t _handle;
+  size_t _offset, _size;
+  void *_data;
+};
+
+class BufferCopyCommand final : public Command {
+public:
+  BufferCopyCommand(uint64_t src, uint64_t dst, size_t src_offset,
+                    size_t dst_offset, size_t size) noexcept
+      : Command{Tag::BUFFER_COPY}, _src{src}, _dst{dst},
+        _src_offset{src_offset}, _dst_offset{dst_offset}, _size{size} {}
+  [[nodiscard]] uint64_t src_handle() const noexcept { return _src; }
+  [[nodiscard]] uint64_t dst_handle() const noexcept { return _dst; }
+  [[nodiscard]] size_t src_offset() const noexcept { return _src_offset; }
+  [[nodiscard]] size_t dst_offset() const noexcept { return _dst_offset; }
+  [[nodiscard]] size_t size() const noexcept { return _size; }
+
+private:
+  uint64_t _src, _dst;
+  size_t _src_offset, _dst_offset, _size;
+};
+
+/// Host texels (dense, x fastest, in the texture's storage) <-> a whole
+/// image or volume.
+class TextureUploadCommand final : public Command {
+public:
+  TextureUploadCommand(uint64_t handle, const void *data) noexcept
+      : Command{Tag::TEXTURE_UPLOAD}, _handle{handle}, _data{data} {}
+  [[nodiscard]] uint64_t handle() const noexcept { return _handle; }
+  [[nodiscard]] const void *data() const noexcept { return _data; }
+
+private:
+  uint64_t _handle;
+  const void *_data;
+};
+
+class TextureDownloadCommand final : public Command {
+public:
+  TextureDownloadCommand(uint64_t handle, void *data) noexcept
+      : Command{Tag::TEXTURE_DOWNLOAD}, _handle{handle}, _data{data} {}
+  [[nodiscard]] uint64_t handle() const noexcept { return _handle; }
+  [[nodiscard]] void *data() const noexcept { return _data; }
+
+private:
+  uint64_t _handle;
+  void *_data;
+};
+
+/// A kernel dispatch with its encoded arguments, in the kernel's parameter
+/// order: resources by handle (buffers as a byte range), values as bytes in
+/// the memory layout of docs/ir.md.
+class ShaderDispatchCommand final : public Command {
+public:
+  struct Argument {
+    enum class Tag : uint8_t { BUFFER, TEXTURE, UNIFORM };
+    Tag tag;
+    uint64_t handle = invalid_resource_handle;
+    /// BUFFER: byte offset and size of the view, element stride.
+    /// UNIFORM: offset and size in uniform_data().
+    size_t offset = 0;
+    size_t size = 0;
+    size_t stride = 0;
+  };
+
+  ShaderDispatchCommand(uint64_t shader, std::string kernel_name) noexcept
+      : Command{Tag::SHADER_DISPATCH}, _shader{shader},
+        _kernel_name{std::move(kernel_name)} {}
+
+  void encode_buffer(uint64_t handle, size_t offset, size_t size,
+                     size_t stride) {
+    _arguments.push_back({Argument::Tag::BUFFER, handle, offset, size, stride});
+  }
+  void encode_texture(uint64_t handle) {
+    _arguments.push_back({Argument::Tag::TEXTURE, handle, 0, 0, 0});
+  }
+  void encode_uniform(const void *data, size_t size, size_t alignment);
+  void set_dispatch_size(std::array<uint32_t, 3> size) noexcept {
+    _dispatch_size = size;
+  }
+
+  [[nodiscard]] uint64_t shader() const noexcept { return _shader; }
+  [[nodiscard]] const std::string &kernel_name() const noexcept {
+    return _kernel_name;
+  }
+  [[nodiscard]] const std::vector<Argument> &arguments() const noexcept {
+    return _arguments;
+  }
+  [[nodiscard]] const std::byte *uniform_data() const noexcept {
+    return _uniforms.data();
+  }
+  [[nodiscard]] std::array<uint32_t, 3> dispatch_size() const noexcept {
+    return _dispatch_size;
+  }
+
+private:
+  uint64_t _shader;
+  std::string _kernel_name;
+  std::vector<Argument> _arguments;
+  std::vector<std::byte> _uniforms;
+  std::array<uint32_t, 3> _dispatch_size{1, 1, 1};
+};
+
+/// An ordered batch of commands; its callbacks run on the host after every
+/// command of the list has completed.
+class CommandList {
+public:
+  CommandList() noexcept = default;
+  CommandList(CommandList &&) noexcept = default;
+  CommandList &operator=(CommandList &&) noexcept = default;
+
+  CommandList &operator<<(std::unique_ptr<Command> command) {
+    _commands.push_back(std::move(command));
+    return *this;
+  }
+  CommandList &add_callback(std::function<void()> callback) {
+    _callbacks.push_back(std::move(callback));
+    return *this;
+  }
+  /// Hands the list over (`stream << list.commit()`), leaving it empty.
+  [[nodiscard]] CommandList commit() noexcept { return std::move(*this); }
+
+  [[nodiscard]] bool empty() const noexcept {
+    return _commands.empty() && _callbacks.empty();
+  }
+  [[nodiscard]] std::vector<std::unique_ptr<Command>> &commands() noexcept {
+    return _commands;
+  }
+  [[nodiscard]] std::vector<std::function<void()>> &callbacks() noexcept {
+    return _callbacks;
+  }
+
+private:
+  std::vector<std::unique_ptr<Command>> _commands;
+  std::vector<std::function<void()>> _callbacks;
+};
+
+} // namespace luisa::compute

@@ -1,0 +1,84 @@
+//===- device_interface.h - what a backend implements -----------*- C++ -*-===//
+//
+// The handle-based interface every backend implements (LuisaRender paper,
+// section 5). Resources are 64-bit handles; commands reach the device in
+// command lists. Errors are RuntimeErrors: bad commands are rejected when the
+// list is dispatched, failures while it runs surface at the stream's next
+// synchronize().
+//
+//===----------------------------------------------------------------------===//
+
+#pragma once
+
+#include "luisa/runtime/rhi/command.h"
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <string_view>
+
+namespace luisa::compute {
+
+struct BufferCreationInfo {
+  uint64_t handle = invalid_resource_handle;
+  void *native_handle = nullptr;
+  size_t element_stride = 0;
+  size_t total_size_bytes = 0;
+};
+
+struct ResourceCreationInfo {
+  uint64_t handle = invalid_resource_handle;
+  void *native_handle = nullptr;
+};
+
+/// A kernel to compile: the module holding it (MLIR bytecode of the luisa
+/// dialect, with every callable it calls) and its symbol.
+struct ShaderModule {
+  std::string kernel_symbol;
+  uint32_t dimension = 1;
+  std::string bytecode;
+};
+
+struct ShaderOption {
+  /// Fast-math code generation (reassociation, no NaN/Inf guarantees).
+  bool fast_math = false;
+  /// Check buffer indices and image coordinates at run time and report
+  /// accesses out of range as errors (CPU backend).
+  bool bounds_checks = true;
+  /// Backend optimization level, 0 to 3.
+  uint32_t opt_level = 3;
+};
+
+class DeviceInterface {
+public:
+  virtual ~DeviceInterface() noexcept = default;
+
+  [[nodiscard]] virtual std::string_view backend_name() const noexcept = 0;
+
+  [[nodiscard]] virtual BufferCreationInfo create_buffer(size_t element_stride,
+                                                         size_t element_count) = 0;
+  virtual void destroy_buffer(uint64_t handle) noexcept = 0;
+
+  /// A 2D (depth 1) or 3D texture.
+  [[nodiscard]] virtual ResourceCreationInfo
+  create_texture(PixelStorage storage, uint32_t dimension, uint32_t width,
+                 uint32_t height, uint32_t depth) = 0;
+  virtual void destroy_texture(uint64_t handle) noexcept = 0;
+
+  [[nodiscard]] virtual ResourceCreationInfo create_stream() = 0;
+  virtual void destroy_stream(uint64_t handle) noexcept = 0;
+  /// Validates the list and queues it on the stream; throws RuntimeError for
+  /// a bad command (nothing of the list runs then).
+  virtual void dispatch(uint64_t stream, CommandList &&list) = 0;
+  /// Waits for everything queued on the stream; rethrows the first error a
+  /// command raised while running.
+  virtual void synchronize_stream(uint64_t stream) = 0;
+
+  /// Compiles a kernel; throws RuntimeError when the module is invalid or
+  /// uses what the backend cannot run.
+  [[nodiscard]] virtual ResourceCreationInfo
+  create_shader(const ShaderModule &module, const ShaderOption &option) = 0;
+  virtual void destroy_shader(uint64_t handle) noexcept = 0;
+};
+
+} // namespace luisa::compute

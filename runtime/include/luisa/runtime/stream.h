@@ -1,0 +1,105 @@
+//===- stream.h - ordered command submission --------------------*- C++ -*-===//
+//
+//   stream << buffer.copy_from(host) << shader(buffer).dispatch(n)
+//          << [&] { std::puts("done"); } << synchronize();
+//
+// Commands written in one expression form one command list, dispatched at
+// the end of the expression (or at a callback or synchronize()). Commands of
+// a stream run in order. Errors a running command raises are rethrown by the
+// stream's next synchronize().
+//
+//===----------------------------------------------------------------------===//
+
+#pragma once
+
+#include "luisa/runtime/resource.h"
+
+#include <exception>
+#include <functional>
+#include <memory>
+
+namespace luisa::compute {
+
+struct SynchronizeToken {};
+[[nodiscard]] constexpr SynchronizeToken synchronize() noexcept { return {}; }
+
+class Stream final : public Resource {
+public:
+  /// Collects the commands of one `<<` expression.
+  class Delegate {
+  public:
+    explicit Delegate(Stream *stream) noexcept : _stream{stream} {}
+    Delegate(Delegate &&other) noexcept
+        : _stream{std::exchange(other._stream, nullptr)},
+          _list{std::move(other._list)} {}
+    Delegate(const Delegate &) = delete;
+    Delegate &operator=(const Delegate &) = delete;
+    Delegate &operator=(Delegate &&) = delete;
+    // Dispatches what is left; a rejected command throws from here unless
+    // another exception is already in flight.
+    ~Delegate() noexcept(false) {
+      if (_stream && !_list.empty()) {
+        if (std::uncaught_exceptions() > 0) {
+          try {
+            commit();
+          } catch (...) {
+          }
+        } else {
+          commit();
+        }
+      }
+    }
+
+    Delegate &&operator<<(std::unique_ptr<Command> command) && {
+      _list << std::move(command);
+      return std::move(*this);
+    }
+    /// A host callback: runs after the commands before it have completed.
+    Delegate &&operator<<(std::function<void()> callback) && {
+      _list.add_callback(std::move(callback));
+      commit();
+      return std::move(*this);
+    }
+    Stream &operator<<(SynchronizeToken) && {
+      commit();
+      _stream->synchronize();
+      return *std::exchange(_stream, nullptr);
+    }
+
+  private:
+    void commit() {
+      CommandList list = std::move(_list);
+      _list = CommandList{};
+      _stream->dispatch(std::move(list));
+    }
+
+    Stream *_stream;
+    CommandList _list;
+  };
+
+  Stream() noexcept = default;
+  Stream(std::shared_ptr<DeviceInterface> device, uint64_t handle) noexcept
+      : Resource{std::move(device), Tag::STREAM, handle} {}
+
+  Delegate operator<<(std::unique_ptr<Command> command) {
+    return std::move(Delegate{this} << std::move(command));
+  }
+  Delegate operator<<(std::function<void()> callback) {
+    return std::move(Delegate{this} << std::move(callback));
+  }
+  Stream &operator<<(CommandList &&list) {
+    dispatch(std::move(list));
+    return *this;
+  }
+  Stream &operator<<(SynchronizeToken) {
+    synchronize();
+    return *this;
+  }
+
+  /// Queues a command list; throws RuntimeError if a command is invalid.
+  void dispatch(CommandList &&list);
+  /// Waits for the queued commands; rethrows the first error they raised.
+  void synchronize();
+};
+
+} // namespace luisa::compute

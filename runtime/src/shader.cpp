@@ -1,0 +1,22 @@
+//===- shader.cpp - dispatch checks on the host --------------------------===//
+
+#include "luisa/runtime/shader.h"
+
+namespace luisa::compute::detail {
+
+void throw_invalid_argument(const std::string &kernel, size_t index,
+                            const char *what) {
+  throw RuntimeError("kernel @" + kernel + ": argument #" +
+                     std::to_string(index) + " is " + what);
+}
+
+void check_dispatch_size(const std::string &kernel,
+                         std::array<uint32_t, 3> size) {
+  if (size[0] == 0 || size[1] == 0 || size[2] == 0)
+    throw RuntimeError("kernel @" + kernel + ": dispatch size (" +
+                       std::to_string(size[0]) + ", " + std::to_string(size[1]) +
+                       ", " + std::to_string(size[2]) +
+                       ") has no threads");
+}
+
+} // namespace luisa::compute::detail

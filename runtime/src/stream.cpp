@@ -1,0 +1,22 @@
+//===- stream.cpp - streams ------------------------------------------------===//
+
+#include "luisa/runtime/stream.h"
+
+#include "luisa/runtime/error.h"
+
+namespace luisa::compute {
+
+void Stream::dispatch(CommandList &&list) {
+  if (!valid())
+    throw RuntimeError("using a stream that was moved from or never created");
+  if (!list.empty())
+    device()->dispatch(handle(), std::move(list));
+}
+
+void Stream::synchronize() {
+  if (!valid())
+    throw RuntimeError("using a stream that was moved from or never created");
+  device()->synchronize_stream(handle());
+}
+
+} // namespace luisa::compute
