@@ -1,4 +1,4 @@
 add_executable(luisa-example-gradient gradient.cpp)
 target_link_libraries(luisa-example-gradient PRIVATE LuisaDSL luisa_compile_options)
-add_executable(luisa-smoke smoke.cpp)
-target_link_libraries(luisa-smoke PRIVATE LuisaDSL LuisaRuntime luisa_compile_options)
+add_executable(luisa-example-scale scale.cpp)
+target_link_libraries(luisa-example-scale PRIVATE LuisaDSL LuisaRuntime luisa_compile_options)

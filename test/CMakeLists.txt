@@ -23,3 +23,4 @@ endforeach()
 
 add_subdirectory(unit)
 add_subdirectory(dsl)
+add_subdirectory(conformance)

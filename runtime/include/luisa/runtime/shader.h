@@ -63,12 +63,22 @@ void encode_argument(ShaderDispatchCommand &command, size_t index,
                         view.stride());
 }
 template <typename T, uint32_t D>
-void encode_argument(ShaderDispatchCommand &command, size_t index,
-                     const TextureView<T, D> &view) {
+void encode_texture(ShaderDispatchCommand &command, size_t index,
+                    const TextureView<T, D> &view) {
   if (!view.valid())
     throw_invalid_argument(command.kernel_name(), index,
                            "an image that was moved from or never created");
   command.encode_texture(view.handle());
+}
+template <typename T>
+void encode_argument(ShaderDispatchCommand &command, size_t index,
+                     const ImageView<T> &view) {
+  encode_texture(command, index, view);
+}
+template <typename T>
+void encode_argument(ShaderDispatchCommand &command, size_t index,
+                     const VolumeView<T> &view) {
+  encode_texture(command, index, view);
 }
 
 /// Throws RuntimeError for a dispatch with no thread.

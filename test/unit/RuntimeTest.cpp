@@ -1,0 +1,207 @@
+//===- RuntimeTest.cpp - the runtime's behaviour on good and bad input ----===//
+//
+// Bad input at run time gives a RuntimeError that names the kernel and the
+// argument (and, for accesses out of range, the DSL source line); nothing
+// crashes. Also: stream ordering and callbacks, copies, backend selection.
+//
+//===----------------------------------------------------------------------===//
+
+#include <luisa/dsl/syntax.h>
+#include <luisa/runtime.h>
+
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <numeric>
+#include <string>
+#include <vector>
+
+using namespace luisa;
+using namespace luisa::compute;
+
+namespace {
+
+Device &cpu() {
+  static Context context;
+  static Device device = context.create_device("cpu");
+  return device;
+}
+
+/// Runs `f`, expecting a RuntimeError whose message contains every needle.
+template <typename F>
+void expect_error(F &&f, std::initializer_list<std::string> needles) {
+  try {
+    f();
+    FAIL() << "expected a RuntimeError";
+  } catch (const RuntimeError &e) {
+    std::string message = e.what();
+    for (const std::string &needle : needles)
+      EXPECT_NE(message.find(needle), std::string::npos)
+          << "message \"" << message << "\" lacks \"" << needle << "\"";
+  }
+}
+
+} // namespace
+
+TEST(Runtime, BackendSelection) {
+  Context context;
+  auto backends = Context::installed_backends();
+  EXPECT_NE(std::find(backends.begin(), backends.end(), "cpu"), backends.end());
+  expect_error([&] { (void)context.create_device("metal"); },
+               {"unknown backend 'metal'", "cpu"});
+  setenv("LUISA_DEVICE", "cpu", 1);
+  EXPECT_EQ(context.create_device().backend_name(), "cpu");
+  setenv("LUISA_DEVICE", "nonexistent", 1);
+  expect_error([&] { (void)context.create_device(); }, {"nonexistent"});
+  unsetenv("LUISA_DEVICE");
+}
+
+TEST(Runtime, CopiesAndCallbacksRunInOrder) {
+  Device &device = cpu();
+  Stream stream = device.create_stream();
+  std::vector<int> a(1000), b(1000, -1);
+  std::iota(a.begin(), a.end(), 0);
+  Buffer<int> x = device.create_buffer<int>(1000);
+  Buffer<int> y = device.create_buffer<int>(1000);
+  std::vector<int> order;
+  stream << x.copy_from(a.data()) << [&] { order.push_back(1); }
+         << y.view(0, 500).copy_from(x.view(500, 500))
+         << y.view(500, 500).copy_from(x.view(0, 500))
+         << y.copy_to(b.data()) << [&] { order.push_back(2); } << synchronize();
+  EXPECT_EQ(order, (std::vector<int>{1, 2}));
+  for (int i = 0; i < 1000; ++i)
+    ASSERT_EQ(b[i], (i + 500) % 1000);
+  // A command list built separately and committed.
+  CommandList list;
+  list << x.copy_from(b.data()) << x.copy_to(a.data());
+  stream << list.commit() << synchronize();
+  EXPECT_EQ(a, b);
+}
+
+TEST(Runtime, ZeroSizeDispatchNamesTheKernel) {
+  Kernel1D kernel = [](BufferFloat b) { b.write(dispatch_id().x, 1.f); };
+  auto shader = cpu().compile(kernel);
+  Buffer<float> buffer = cpu().create_buffer<float>(4);
+  expect_error([&] { (void)shader(buffer).dispatch(0); },
+               {"kernel @" + shader.name(), "dispatch size (0, 1, 1) has no threads"});
+}
+
+TEST(Runtime, OutOfRangeAccessesAreReportedNotExecuted) {
+  Kernel1D kernel = [](BufferFloat small, BufferFloat big) {
+    UInt i = dispatch_id().x;
+    big.write(i, small.read(i) + 1.f);  // this line is named in the error
+  };
+  auto shader = cpu().compile(kernel);
+  Stream stream = cpu().create_stream();
+  Buffer<float> small = cpu().create_buffer<float>(10);
+  Buffer<float> big = cpu().create_buffer<float>(64);
+  std::string line = std::to_string(__LINE__ - 6);
+  expect_error(
+      [&] { stream << shader(small, big).dispatch(64) << synchronize(); },
+      {"kernel @" + shader.name(), "RuntimeTest.cpp:" + line,
+       "index 10 is out of bounds of argument #0 (a buffer) of 10 elements",
+       "(and 53 more)"});
+  // The in-range threads ran; the others read zero.
+  std::vector<float> got(64);
+  stream << big.copy_to(got.data()) << synchronize();
+  for (float v : got)
+    EXPECT_EQ(v, 1.f);
+  // The stream is usable after the error.
+  stream << shader(small, big).dispatch(10) << synchronize();
+}
+
+TEST(Runtime, DestroyedBuffersAreRejectedAtDispatch) {
+  Kernel1D kernel = [](BufferFloat a, BufferFloat b) {
+    b.write(dispatch_id().x, a.read(dispatch_id().x));
+  };
+  auto shader = cpu().compile(kernel);
+  Stream stream = cpu().create_stream();
+  Buffer<float> b = cpu().create_buffer<float>(8);
+  BufferView<float> dangling;
+  {
+    Buffer<float> a = cpu().create_buffer<float>(8);
+    dangling = a.view();
+  }
+  expect_error([&] { stream << shader(dangling, b).dispatch(8); },
+               {"kernel @" + shader.name(), "argument #0 is a buffer that was destroyed"});
+  Buffer<float> moved = cpu().create_buffer<float>(8);
+  Buffer<float> taker = std::move(moved);
+  expect_error([&] { (void)shader(moved, b); },
+               {"argument #0 is a buffer that was moved from or never created"});
+  // Copies check their ranges against the buffer.
+  std::vector<float> host(100);
+  BufferView<float> forged{b.handle(), 4, 100, 100};
+  expect_error([&] { stream << forged.copy_from(host.data()); },
+               {"buffer upload of bytes [16, 416) exceeds the buffer's 32 bytes"});
+  expect_error([&] { (void)b.view(4, 5); }, {"buffer view [4, 9) exceeds a view of 8 elements"});
+}
+
+TEST(Runtime, LayoutMismatchesAreRejected) {
+  // Talking to the device interface directly, as a binding for another
+  // language would: a wrong uniform size or element stride is an error.
+  Kernel1D kernel = [](BufferVar<float3> a, Float k) {
+    a.write(dispatch_id().x, a.read(dispatch_id().x) * k);
+  };
+  ShaderModule module = kernel.shader_module();
+  DeviceInterface *device = cpu().impl();
+  auto shader = device->create_shader(module, {});
+  auto buffer = device->create_buffer(12, 4);
+  auto stream = device->create_stream();
+  auto dispatch = [&](size_t stride, size_t uniform_size) {
+    auto command = std::make_unique<ShaderDispatchCommand>(shader.handle,
+                                                           module.kernel_symbol);
+    command->encode_buffer(buffer.handle, 0, 48, stride);
+    double k = 2.0;
+    command->encode_uniform(&k, uniform_size, 4);
+    command->set_dispatch_size({4, 1, 1});
+    CommandList list;
+    list << std::move(command);
+    device->dispatch(stream.handle, std::move(list));
+  };
+  expect_error([&] { dispatch(12, 4); },
+               {"argument #0 has elements of 12 bytes, the kernel's have 16"});
+  expect_error([&] { dispatch(16, 8); }, {"argument #1 has 8 bytes, the kernel expects 4"});
+  device->destroy_stream(stream.handle);
+  device->destroy_buffer(buffer.handle);
+  device->destroy_shader(shader.handle);
+}
+
+TEST(Runtime, InvalidShaderModulesAreErrors) {
+  ShaderModule garbage{"kernel_0", 1, "this is not a kernel"};
+  expect_error([&] { (void)cpu().impl()->create_shader(garbage, {}); },
+               {"kernel @kernel_0", "the kernel's IR is invalid"});
+  Kernel1D kernel = [](BufferFloat b) { b.write(0u, 1.f); };
+  ShaderModule wrong = kernel.shader_module();
+  wrong.kernel_symbol = "missing";
+  expect_error([&] { (void)cpu().impl()->create_shader(wrong, {}); },
+               {"kernel @missing", "no such kernel"});
+}
+
+TEST(Runtime, ImagesCheckStorageAndCoordinates) {
+  expect_error([&] { (void)cpu().create_image<float>(PixelStorage::INT4, 4, 4); },
+               {"float images cannot use INT storage"});
+  expect_error([&] { (void)cpu().create_image<int>(PixelStorage::FLOAT4, 4, 4); },
+               {"integer images cannot use HALF or FLOAT storage"});
+  Kernel2D kernel = [](ImageFloat image) {
+    image.write(dispatch_id().xy() + make_uint2(2u), make_float4(1.f));
+  };
+  auto shader = cpu().compile(kernel);
+  Image<float> image = cpu().create_image<float>(PixelStorage::FLOAT4, 4, 4);
+  Stream stream = cpu().create_stream();
+  expect_error([&] { stream << shader(image).dispatch(4, 4) << synchronize(); },
+               {"kernel @" + shader.name(), "is outside argument #0 (an image) of 4 x 4"});
+}
+
+TEST(Runtime, BoundsChecksCanBeTurnedOff) {
+  Kernel1D kernel = [](BufferUInt b) { b.write(dispatch_id().x, 7u); };
+  ShaderOption option;
+  option.bounds_checks = false;
+  auto shader = cpu().compile(kernel, option);
+  Stream stream = cpu().create_stream();
+  Buffer<uint> buffer = cpu().create_buffer<uint>(256);
+  std::vector<uint> got(256);
+  stream << shader(buffer).dispatch(256) << buffer.copy_to(got.data())
+         << synchronize();
+  for (uint v : got)
+    ASSERT_EQ(v, 7u);
+}
