@@ -488,6 +488,53 @@ private:
     Value slot = allocate(loc, texelType, 16);
     if (texel)
       b.create<LLVM::StoreOp>(loc, texel, slot, 16);
+
+    // Fast path, inline: 4-channel 32-bit storage (FLOAT4 for float images,
+    // INT4 for integer ones) and coordinates in range. Everything else
+    // (conversions, errors) goes through the backend.
+    Type i16 = b.getI16Type(), i64 = b.getI64Type();
+    Value storage = b.create<LLVM::LoadOp>(
+        loc, i16, byteOffset(b, loc, descriptor, abi::kImageStorageOffset), 2);
+    auto fast = uint16_t(isFloat ? luisa::cpu::PixelStorage::FLOAT4
+                                 : luisa::cpu::PixelStorage::INT4);
+    Value isFast = b.create<LLVM::ICmpOp>(
+        loc, LLVM::ICmpPredicate::eq, storage,
+        b.create<LLVM::ConstantOp>(loc, i16, b.getI16IntegerAttr(fast)));
+    SmallVector<Value, 3> extent;
+    Value condition = isFast;
+    for (int64_t i = 0; i < 3; ++i) {
+      extent.push_back(b.create<LLVM::LoadOp>(
+          loc, i32,
+          byteOffset(b, loc, descriptor, abi::kImageSizeOffset + 4 * i), 4));
+      Value inside = b.create<LLVM::ICmpOp>(loc, LLVM::ICmpPredicate::ult,
+                                            xyz[i], extent[i]);
+      condition = b.create<LLVM::AndOp>(loc, condition, inside);
+    }
+    auto guard = b.create<IfOp>(loc, condition);
+    {
+      OpBuilder inside(guard.getThenRegion().front().getTerminator());
+      auto wide = [&](Value v) { return inside.create<LLVM::ZExtOp>(loc, i64, v); };
+      Value row = inside.create<LLVM::AddOp>(
+          loc, inside.create<LLVM::MulOp>(loc, wide(xyz[2]), wide(extent[1])),
+          wide(xyz[1]));
+      Value index = inside.create<LLVM::AddOp>(
+          loc, inside.create<LLVM::MulOp>(loc, row, wide(extent[0])),
+          wide(xyz[0]));
+      Value data = inside.create<LLVM::LoadOp>(
+          loc, pointerType(context),
+          byteOffset(inside, loc, descriptor, abi::kImageDataOffset),
+          alignof(void *));
+      Value address = inside.create<LLVM::GEPOp>(
+          loc, pointerType(context), texelType, data,
+          ArrayRef<LLVM::GEPArg>{index}, /*inbounds=*/true);
+      if (texel) {
+        inside.create<LLVM::StoreOp>(loc, texel, address, 16);
+      } else {
+        Value value = inside.create<LLVM::LoadOp>(loc, texelType, address, 16);
+        inside.create<LLVM::StoreOp>(loc, value, slot, 16);
+      }
+    }
+    OpBuilder outside(guard.getElseRegion().front().getTerminator());
     const char *name = texel ? (isFloat ? abi::kImageWriteFloatFunction
                                         : abi::kImageWriteIntFunction)
                              : (isFloat ? abi::kImageReadFloatFunction
@@ -496,12 +543,14 @@ private:
     auto type = LLVM::LLVMFunctionType::get(
         LLVM::LLVMVoidType::get(context), {ptr, ptr, i32, i32, i32, ptr, ptr});
     LLVM::LLVMFuncOp callee = declareRuntimeFunction(module, name, type);
-    b.create<LLVM::CallOp>(loc, callee,
-                           ValueRange{contextArg, descriptor, xyz[0], xyz[1],
-                                      xyz[2], slot, siteString(b, loc)});
-    if (!texel)
+    outside.create<LLVM::CallOp>(loc, callee,
+                                 ValueRange{contextArg, descriptor, xyz[0], xyz[1],
+                                            xyz[2], slot, siteString(outside, loc)});
+    if (!texel) {
+      b.setInsertionPointAfter(guard);
       op->getResult(0).replaceAllUsesWith(
           b.create<LLVM::LoadOp>(loc, texelType, slot, 16));
+    }
     op->erase();
     return WalkResult::advance();
   }

@@ -114,6 +114,7 @@ inline constexpr size_t kBufferDataOffset = offsetof(BufferDescriptor, data);
 inline constexpr size_t kBufferSizeOffset = offsetof(BufferDescriptor, size);
 inline constexpr size_t kImageDataOffset = offsetof(ImageDescriptor, data);
 inline constexpr size_t kImageSizeOffset = offsetof(ImageDescriptor, size);
+inline constexpr size_t kImageStorageOffset = offsetof(ImageDescriptor, storage);
 
 /// The functions compiled kernels call; the CPU backend defines them.
 inline constexpr const char *kBarrierFunction = "luisa_cpu_barrier";
