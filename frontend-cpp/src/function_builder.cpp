@@ -45,6 +45,9 @@ public:
   FunctionBuilder::Kind kind;
   /// The function and, after it, every callable it reaches.
   mlir::OwningOpRef<mlir::ModuleOp> module;
+  /// The resources it captures, with their DSL types, in the order of the
+  /// hidden parameters that follow the declared ones.
+  std::vector<std::pair<const Type *, CapturedResource>> captures;
 };
 
 namespace {
@@ -173,6 +176,12 @@ struct FunctionBuilder::Impl {
   std::vector<std::unique_ptr<mlir::Block>> dead_blocks;
   std::vector<std::unique_ptr<SwitchState>> switches;
   std::vector<std::shared_ptr<const FunctionDefinition>> callees;
+  struct Capture {
+    const Type *type;
+    CapturedResource resource;
+    const Expression *expression;
+  };
+  std::vector<Capture> captures;
   struct OpenRegion {
     mlir::OpBuilder::InsertPoint saved;
     mlir::Block *block;
@@ -372,6 +381,8 @@ struct FunctionBuilder::Impl {
     definition->name = name;
     definition->kind = kind;
     definition->module = std::move(module);
+    for (const Capture &capture : captures)
+      definition->captures.emplace_back(capture.type, capture.resource);
     return definition;
   }
 
@@ -1285,6 +1296,10 @@ const Expression *FunctionBuilder::call(
       args.push_back(f.read(argument));
     }
   }
+  // What the callee captures, the caller captures and passes on.
+  for (const auto &[capture_type, resource] : callee.captures)
+    args.push_back(
+        f.resolve(capture(capture_type, resource, f.last_location)).value);
   // Kept alive until the function closes: the callee is linked into its
   // module then, and a Callable defined inside the body may be gone by then.
   if (std::find(f.callees.begin(), f.callees.end(), definition) ==
@@ -1296,6 +1311,30 @@ const Expression *FunctionBuilder::call(
   if (call.getNumResults() == 0)
     return nullptr;
   return f.make_expression(call.getResult(0), type, false);
+}
+
+const Expression *FunctionBuilder::capture(const Type *type,
+                                           const CapturedResource &resource,
+                                           SourceLocation location) {
+  Impl &f = *_impl;
+  if (!type->is_resource())
+    fail(location, "only buffers, images and volumes can be captured, "
+                          "not " + type->description());
+  if (resource.handle == invalid_resource_handle)
+    fail(location, "@" + f.name + " captures a " +
+                              type->description() +
+                              " that was moved from or never created");
+  for (const Impl::Capture &c : f.captures)
+    if (c.type == type && c.resource == resource)
+      return c.expression;
+  auto function = mlir::cast<mlir::FunctionOpInterface>(f.function);
+  unsigned index = function.getNumArguments();
+  function.insertArgument(index, f.mlir_type(type), mlir::DictionaryAttr(),
+                          to_mlir(f.context, location));
+  const Expression *expression =
+      f.make_expression(function.getArgument(index), type, false);
+  f.captures.push_back({type, resource, expression});
+  return expression;
 }
 
 // ---------------------------------------------------------------------------
@@ -1504,6 +1543,13 @@ std::string_view name_of(const FunctionDefinition &definition) noexcept {
 
 bool is_kernel(const FunctionDefinition &definition) noexcept {
   return definition.kind == FunctionBuilder::Kind::KERNEL;
+}
+
+std::vector<CapturedResource> captures_of(const FunctionDefinition &definition) {
+  std::vector<CapturedResource> resources;
+  for (const auto &capture : definition.captures)
+    resources.push_back(capture.second);
+  return resources;
 }
 
 } // namespace luisa::compute::detail

@@ -10,6 +10,17 @@ void throw_invalid_argument(const std::string &kernel, size_t index,
                      std::to_string(index) + " is " + what);
 }
 
+void encode_captures(ShaderDispatchCommand &command,
+                     const std::vector<CapturedResource> &captures) {
+  for (const CapturedResource &capture : captures) {
+    if (capture.tag == CapturedResource::Tag::BUFFER)
+      command.encode_buffer(capture.handle, capture.offset_bytes,
+                            capture.size_bytes, capture.stride, true);
+    else
+      command.encode_texture(capture.handle, true);
+  }
+}
+
 void check_dispatch_size(const std::string &kernel,
                          std::array<uint32_t, 3> size) {
   if (size[0] == 0 || size[1] == 0 || size[2] == 0)

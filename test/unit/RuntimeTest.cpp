@@ -167,7 +167,7 @@ TEST(Runtime, LayoutMismatchesAreRejected) {
 }
 
 TEST(Runtime, InvalidShaderModulesAreErrors) {
-  ShaderModule garbage{"kernel_0", 1, "this is not a kernel"};
+  ShaderModule garbage{"kernel_0", 1, "this is not a kernel", {}};
   expect_error([&] { (void)cpu().impl()->create_shader(garbage, {}); },
                {"kernel @kernel_0", "the kernel's IR is invalid"});
   Kernel1D kernel = [](BufferFloat b) { b.write(0u, 1.f); };
@@ -204,4 +204,57 @@ TEST(Runtime, BoundsChecksCanBeTurnedOff) {
          << synchronize();
   for (uint v : got)
     ASSERT_EQ(v, 7u);
+}
+
+TEST(Runtime, CapturedResourcesAreBoundToEveryDispatch) {
+  Device &device = cpu();
+  Stream stream = device.create_stream();
+  std::vector<float> a(256), b(256, 0.f);
+  std::iota(a.begin(), a.end(), 0.f);
+  Buffer<float> in = device.create_buffer<float>(256);
+  Buffer<float> out = device.create_buffer<float>(256);
+  Buffer<uint> counter = device.create_buffer<uint>(1);
+  Image<float> image = device.create_image<float>(PixelStorage::FLOAT4, 16, 16);
+  BufferView<float> upper = in.view(128, 128);
+  // A callable capturing a resource passes it on to the kernels calling it.
+  Callable count = [&] { (void)counter->atomic(0u).fetch_add(1u); };
+  Kernel1D add = [&](Float k) {
+    UInt i = dispatch_id().x;
+    // Two uses of `in` are one hidden parameter; `upper` is another view.
+    Float x = in->read(i) + in->read(i);
+    $if (i < upper->size()) { x += upper->read(i); };
+    out->write(i, x + k);
+    image->write(make_uint2(i % 16u, i / 16u), make_float4(x));
+    count();
+  };
+  EXPECT_NE(add.dump().find("!luisa.image<f32>"), std::string::npos) << add.dump();
+  auto shader = device.compile(add);
+  ASSERT_EQ(shader.captures().size(), 5u); // in, upper, out, image, counter
+  uint zero = 0, total = 0;
+  std::vector<float> texels(256 * 4);
+  stream << in.copy_from(a.data()) << counter.copy_from(&zero)
+         << shader(1.f).dispatch(256) << out.copy_to(b.data())
+         << counter.copy_to(&total) << image.copy_to(texels.data())
+         << synchronize();
+  for (uint i = 0; i < 256; ++i) {
+    float x = 2.f * float(i) + (i < 128 ? float(i + 128) : 0.f);
+    ASSERT_EQ(b[i], x + 1.f) << i;
+    ASSERT_EQ(texels[i * 4], x) << i;
+  }
+  EXPECT_EQ(total, 256u);
+}
+
+TEST(Runtime, DestroyedCapturesAreRejectedAtDispatch) {
+  Device &device = cpu();
+  Stream stream = device.create_stream();
+  auto buffer = std::make_unique<Buffer<int>>(device.create_buffer<int>(4));
+  Kernel1D k = [&] { (*buffer)->write(dispatch_id().x, 7); };
+  auto shader = device.compile(k);
+  buffer.reset();
+  expect_error([&] { stream << shader().dispatch(4) << synchronize(); },
+               {"argument #0 (a captured resource) is a buffer that was destroyed"});
+  // Capturing a moved-from buffer is a DSL error at the capture.
+  Buffer<int> moved = device.create_buffer<int>(4);
+  Buffer<int> taken = std::move(moved);
+  EXPECT_THROW(({ Kernel1D bad = [&] { moved->write(0u, 1); }; }), DslError);
 }

@@ -371,11 +371,13 @@ CpuDevice::prepare_dispatch(ShaderDispatchCommand &command) {
     throw RuntimeError("kernel @" + command.kernel_name() +
                        ": the shader was destroyed");
   const luisa::cpu::KernelInfo &info = shader->info;
-  auto fail = [&](size_t index, const std::string &message) -> RuntimeError {
-    return RuntimeError("kernel " + shader->display_name + ": argument #" +
-                        std::to_string(index) + " " + message);
-  };
   const auto &arguments = command.arguments();
+  auto fail = [&](size_t index, const std::string &message) -> RuntimeError {
+    bool captured = index < arguments.size() && arguments[index].captured;
+    return RuntimeError("kernel " + shader->display_name + ": argument #" +
+                        std::to_string(index) +
+                        (captured ? " (a captured resource) " : " ") + message);
+  };
   if (arguments.size() != info.arguments.size())
     throw RuntimeError("kernel " + shader->display_name + " takes " +
                        std::to_string(info.arguments.size()) +

@@ -11,6 +11,7 @@
 #pragma once
 
 #include "luisa/core/type.h"
+#include "luisa/runtime/rhi/device_interface.h"
 
 #include <cstdint>
 #include <functional>
@@ -227,6 +228,12 @@ public:
                          std::span<const Expression *const> arguments);
   /// Stores `value` into the lvalue `target`.
   void assign(const Expression *target, const Expression *value);
+  /// A runtime resource (of the resource `type`) used without being a
+  /// parameter: a hidden parameter after the declared ones, which every
+  /// dispatch binds (kernels) or every call passes (callables: the caller
+  /// captures it in turn). The same view captured twice is one parameter.
+  const Expression *capture(const Type *type, const CapturedResource &resource,
+                            SourceLocation location);
 
 
   // ---- Statements ------------------------------------------------------
@@ -304,6 +311,9 @@ std::string to_bytecode(const FunctionDefinition &definition);
 std::string_view name_of(const FunctionDefinition &definition) noexcept;
 /// True when the function is a kernel.
 bool is_kernel(const FunctionDefinition &definition) noexcept;
+/// The resources the function captures, in the order of their hidden
+/// parameters.
+std::vector<CapturedResource> captures_of(const FunctionDefinition &definition);
 
 } // namespace detail
 } // namespace luisa::compute

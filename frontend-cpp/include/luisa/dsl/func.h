@@ -299,7 +299,7 @@ public:
   /// The kernel's IR for a backend.
   [[nodiscard]] ShaderModule shader_module() const {
     return ShaderModule{std::string(name_of(*_definition)), Dimension,
-                        to_bytecode(*_definition)};
+                        to_bytecode(*_definition), captures_of(*_definition)};
   }
 
 private:

@@ -2,20 +2,26 @@
 //
 // Kernel and callable parameters of resource type: BufferVar<T>,
 // ImageVar<T> (T = float, int or uint), VolumeVar<T>. They are handles:
-// copying one copies the handle, and they cannot be assigned. Binding the
-// runtime's resources to them (and capturing resources in lambdas) comes
-// with the runtime.
+// copying one copies the handle, and they cannot be assigned.
 //
 //   Kernel1D scale = [](BufferVar<float> buf, Float k) {
 //     UInt i = dispatch_id().x;
 //     buf.write(i, buf.read(i) * k);
 //   };
 //
+// The runtime's resources can also be used directly (captured): the
+// function gets a hidden parameter that every dispatch binds to them.
+//
+//   Kernel1D add = [&](Float k) { UInt i = dispatch_id().x;
+//                                 out->write(i, in->read(i) + k); };
+//
 //===----------------------------------------------------------------------===//
 
 #pragma once
 
 #include "luisa/dsl/builtin.h"
+#include "luisa/runtime/buffer.h"
+#include "luisa/runtime/image.h"
 
 namespace luisa::compute {
 
@@ -76,10 +82,36 @@ private:
 
 } // namespace detail
 
+namespace detail {
+
+template <typename T>
+const Expression *capture(const BufferView<T> &view, SourceLocation location) {
+  CapturedResource resource{CapturedResource::Tag::BUFFER, view.handle(),
+                            view.offset_bytes(), view.size_bytes(), view.stride()};
+  return builder()->capture(Type::of<Buffer<T>>(), resource, location);
+}
+template <typename T>
+const Expression *capture(const ImageView<T> &view, SourceLocation location) {
+  CapturedResource resource{CapturedResource::Tag::IMAGE, view.handle()};
+  return builder()->capture(Type::of<Image<T>>(), resource, location);
+}
+template <typename T>
+const Expression *capture(const VolumeView<T> &view, SourceLocation location) {
+  CapturedResource resource{CapturedResource::Tag::VOLUME, view.handle()};
+  return builder()->capture(Type::of<Volume<T>>(), resource, location);
+}
+
+} // namespace detail
+
 template <typename T>
 struct Expr<Buffer<T>> {
   using value_type = Buffer<T>;
   explicit Expr(const detail::Expression *e) noexcept : _expression{e} {}
+  /// Captures a runtime buffer or view.
+  Expr(const BufferView<T> &view, SourceLocation location = SourceLocation::current())
+      : _expression{detail::capture(view, location)} {}
+  Expr(const Buffer<T> &buffer, SourceLocation location = SourceLocation::current())
+      : Expr{buffer.view(), location} {}
   Expr(const Expr &) = default;
   Expr &operator=(const Expr &) = delete;
   [[nodiscard]] const detail::Expression *expression() const noexcept {
@@ -165,6 +197,11 @@ template <typename T>
 struct Expr<Image<T>> : detail::ImageExpr<T, 2> {
   using value_type = Image<T>;
   using detail::ImageExpr<T, 2>::ImageExpr;
+  /// Captures a runtime image.
+  Expr(const ImageView<T> &view, SourceLocation location = SourceLocation::current())
+      : detail::ImageExpr<T, 2>{detail::capture(view, location)} {}
+  Expr(const Image<T> &image, SourceLocation location = SourceLocation::current())
+      : Expr{image.view(), location} {}
   Expr(const Expr &) = default;
   Expr &operator=(const Expr &) = delete;
 };
@@ -173,9 +210,88 @@ template <typename T>
 struct Expr<Volume<T>> : detail::ImageExpr<T, 3> {
   using value_type = Volume<T>;
   using detail::ImageExpr<T, 3>::ImageExpr;
+  /// Captures a runtime volume.
+  Expr(const VolumeView<T> &view, SourceLocation location = SourceLocation::current())
+      : detail::ImageExpr<T, 3>{detail::capture(view, location)} {}
+  Expr(const Volume<T> &volume, SourceLocation location = SourceLocation::current())
+      : Expr{volume.view(), location} {}
   Expr(const Expr &) = default;
   Expr &operator=(const Expr &) = delete;
 };
+
+namespace detail {
+
+/// `buffer->read(i)` on a runtime buffer: each use captures it (once per
+/// function) and forwards to the DSL's Expr<Buffer<T>>.
+template <typename T>
+class CaptureProxy<BufferView<T>> {
+public:
+  explicit CaptureProxy(const BufferView<T> &view) noexcept : _view{view} {}
+  [[nodiscard]] const CaptureProxy *operator->() const noexcept { return this; }
+
+  template <typename I>
+    requires index_like<I>
+  [[nodiscard]] Expr<T> read(const I &index,
+                             SourceLocation location = SourceLocation::current()) const {
+    return Expr<Buffer<T>>{_view, location}.read(index, location);
+  }
+  template <typename I, typename V>
+    requires(index_like<I> && std::convertible_to<V, Expr<T>>)
+  void write(const I &index, const V &value,
+             SourceLocation location = SourceLocation::current()) const {
+    Expr<Buffer<T>>{_view, location}.write(index, value, location);
+  }
+  [[nodiscard]] Expr<uint> size(SourceLocation location = SourceLocation::current()) const {
+    return Expr<Buffer<T>>{_view, location}.size(location);
+  }
+  template <typename I>
+    requires index_like<I>
+  [[nodiscard]] auto atomic(const I &index,
+                            SourceLocation location = SourceLocation::current()) const {
+    return Expr<Buffer<T>>{_view, location}.atomic(index);
+  }
+
+private:
+  BufferView<T> _view;
+};
+
+template <typename View, typename Tag>
+class TextureCaptureProxy {
+public:
+  explicit TextureCaptureProxy(const View &view) noexcept : _view{view} {}
+  [[nodiscard]] const TextureCaptureProxy *operator->() const noexcept {
+    return this;
+  }
+  template <typename C>
+  [[nodiscard]] auto read(const C &coord,
+                          SourceLocation location = SourceLocation::current()) const {
+    return Expr<Tag>{_view, location}.read(coord, location);
+  }
+  template <typename C, typename V>
+  void write(const C &coord, const V &texel,
+             SourceLocation location = SourceLocation::current()) const {
+    Expr<Tag>{_view, location}.write(coord, texel, location);
+  }
+  [[nodiscard]] auto size(SourceLocation location = SourceLocation::current()) const {
+    return Expr<Tag>{_view, location}.size(location);
+  }
+
+private:
+  View _view;
+};
+
+template <typename T>
+class CaptureProxy<ImageView<T>> : public TextureCaptureProxy<ImageView<T>, Image<T>> {
+public:
+  using TextureCaptureProxy<ImageView<T>, Image<T>>::TextureCaptureProxy;
+};
+template <typename T>
+class CaptureProxy<VolumeView<T>> : public TextureCaptureProxy<VolumeView<T>, Volume<T>> {
+public:
+  using TextureCaptureProxy<VolumeView<T>, Volume<T>>::TextureCaptureProxy;
+};
+
+} // namespace detail
 
 /// Resource parameters are handles: Var<Buffer<T>> is the handle itself.
 template <typename T>

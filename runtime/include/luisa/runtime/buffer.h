@@ -4,6 +4,8 @@
 //   stream << b.copy_from(host.data()) << kernel(b).dispatch(n)
 //          << b.view(0, 16).copy_to(out.data()) << synchronize();
 //
+// In kernels, `b->read(i)` captures the buffer (luisa/dsl.h).
+//
 // Elements have the kernel memory layout (docs/ir.md): T is a scalar,
 // luisa::Vector, luisa::Matrix, std::array or a LUISA_STRUCT.
 //
@@ -45,6 +47,11 @@ public:
     return view().subview(offset, count);
   }
   operator BufferView<T>() const noexcept { return view(); }
+  /// In a kernel or callable: `buffer->read(i)`, `buffer->write(i, x)`,
+  /// `buffer->atomic(i)`, `buffer->size()` capture the buffer.
+  [[nodiscard]] detail::CaptureProxy<BufferView<T>> operator->() const {
+    return detail::CaptureProxy<BufferView<T>>{view()};
+  }
 
   [[nodiscard]] auto copy_from(const void *data) const { return view().copy_from(data); }
   [[nodiscard]] auto copy_to(void *data) const { return view().copy_to(data); }
@@ -82,6 +89,11 @@ public:
                          ") exceeds a view of " + std::to_string(_size) +
                          " elements");
     return BufferView{_handle, _offset + offset, count, _total_size};
+  }
+
+  /// In a kernel or callable: captures the view (see Buffer::operator->).
+  [[nodiscard]] detail::CaptureProxy<BufferView> operator->() const {
+    return detail::CaptureProxy<BufferView>{*this};
   }
 
   [[nodiscard]] std::unique_ptr<BufferUploadCommand> copy_from(const void *data) const {

@@ -64,6 +64,11 @@ public:
   [[nodiscard]] Vector<uint, 2> size() const noexcept {
     return {this->_size.x, this->_size.y};
   }
+  /// In a kernel or callable: `image->read(xy)`, `image->write(xy, texel)`,
+  /// `image->size()` capture the image.
+  [[nodiscard]] detail::CaptureProxy<ImageView> operator->() const {
+    return detail::CaptureProxy<ImageView>{*this};
+  }
 };
 
 template <typename T>
@@ -71,6 +76,10 @@ class VolumeView : public detail::TextureView<T, 3> {
 public:
   using detail::TextureView<T, 3>::TextureView;
   [[nodiscard]] Vector<uint, 3> size() const noexcept { return this->_size; }
+  /// In a kernel or callable: captures the volume (see ImageView).
+  [[nodiscard]] detail::CaptureProxy<VolumeView> operator->() const {
+    return detail::CaptureProxy<VolumeView>{*this};
+  }
 };
 
 template <typename T>
@@ -87,6 +96,10 @@ public:
     return ImageView<T>{handle(), _storage, {_size.x, _size.y, 1u}};
   }
   operator ImageView<T>() const noexcept { return view(); }
+  /// In a kernel or callable: captures the image (see ImageView).
+  [[nodiscard]] detail::CaptureProxy<ImageView<T>> operator->() const {
+    return detail::CaptureProxy<ImageView<T>>{view()};
+  }
   [[nodiscard]] size_t size_bytes() const noexcept { return view().size_bytes(); }
   [[nodiscard]] auto copy_from(const void *data) const { return view().copy_from(data); }
   [[nodiscard]] auto copy_to(void *data) const { return view().copy_to(data); }
@@ -110,6 +123,10 @@ public:
     return VolumeView<T>{handle(), _storage, _size};
   }
   operator VolumeView<T>() const noexcept { return view(); }
+  /// In a kernel or callable: captures the volume (see ImageView).
+  [[nodiscard]] detail::CaptureProxy<VolumeView<T>> operator->() const {
+    return detail::CaptureProxy<VolumeView<T>>{view()};
+  }
   [[nodiscard]] size_t size_bytes() const noexcept { return view().size_bytes(); }
   [[nodiscard]] auto copy_from(const void *data) const { return view().copy_from(data); }
   [[nodiscard]] auto copy_to(void *data) const { return view().copy_to(data); }

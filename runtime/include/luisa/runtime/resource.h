@@ -9,6 +9,14 @@
 
 namespace luisa::compute {
 
+namespace detail {
+/// What `resource->` gives inside a kernel: the DSL's handle on a captured
+/// buffer, image or volume view (defined in luisa/dsl/resource.h, so using
+/// it needs the DSL).
+template <typename View>
+class CaptureProxy;
+} // namespace detail
+
 /// Owns one device resource: move-only, destroys it on destruction. A
 /// moved-from or default-constructed resource is invalid.
 class Resource {

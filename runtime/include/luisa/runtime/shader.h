@@ -8,7 +8,8 @@
 // is compiled (a Buffer<T> parameter takes a Buffer<T> or BufferView<T>, an
 // Image<T> an Image<T> or ImageView<T>, a value parameter a value of its
 // type); the backend checks the rest (live resources, layouts) when the
-// command is dispatched.
+// command is dispatched. Resources the kernel captures are bound after the
+// declared arguments of every dispatch; they must outlive the shader's use.
 //
 //===----------------------------------------------------------------------===//
 
@@ -81,6 +82,10 @@ void encode_argument(ShaderDispatchCommand &command, size_t index,
   encode_texture(command, index, view);
 }
 
+/// Binds the resources the kernel captures, after its declared arguments.
+void encode_captures(ShaderDispatchCommand &command,
+                     const std::vector<CapturedResource> &captures);
+
 /// Throws RuntimeError for a dispatch with no thread.
 void check_dispatch_size(const std::string &kernel,
                          std::array<uint32_t, 3> size);
@@ -139,7 +144,7 @@ public:
          const ShaderOption &option)
       : Resource{device, Tag::SHADER,
                  device->create_shader(module, option).handle},
-        _name{module.kernel_symbol} {}
+        _name{module.kernel_symbol}, _captures{module.captures} {}
 
   [[nodiscard]] ShaderInvoke<N>
   operator()(detail::shader_argument_t<Args>... args) const {
@@ -149,14 +154,21 @@ public:
     auto command = std::make_unique<ShaderDispatchCommand>(handle(), _name);
     size_t index = 0;
     (detail::encode_argument(*command, index++, args), ...);
+    detail::encode_captures(*command, _captures);
     return ShaderInvoke<N>{std::move(command)};
   }
 
   /// The kernel's symbol in the IR (its name with a unique suffix).
   [[nodiscard]] const std::string &name() const noexcept { return _name; }
 
+  /// The resources the kernel captures, bound to every dispatch.
+  [[nodiscard]] const std::vector<CapturedResource> &captures() const noexcept {
+    return _captures;
+  }
+
 private:
   std::string _name;
+  std::vector<CapturedResource> _captures;
 };
 
 } // namespace luisa::compute

@@ -135,6 +135,8 @@ public:
     size_t offset = 0;
     size_t size = 0;
     size_t stride = 0;
+    /// Bound to a resource the kernel captures, not passed by the caller.
+    bool captured = false;
   };
 
   ShaderDispatchCommand(uint64_t shader, std::string kernel_name) noexcept
@@ -142,11 +144,12 @@ public:
         _kernel_name{std::move(kernel_name)} {}
 
   void encode_buffer(uint64_t handle, size_t offset, size_t size,
-                     size_t stride) {
-    _arguments.push_back({Argument::Tag::BUFFER, handle, offset, size, stride});
+                     size_t stride, bool captured = false) {
+    _arguments.push_back(
+        {Argument::Tag::BUFFER, handle, offset, size, stride, captured});
   }
-  void encode_texture(uint64_t handle) {
-    _arguments.push_back({Argument::Tag::TEXTURE, handle, 0, 0, 0});
+  void encode_texture(uint64_t handle, bool captured = false) {
+    _arguments.push_back({Argument::Tag::TEXTURE, handle, 0, 0, 0, captured});
   }
   void encode_uniform(const void *data, size_t size, size_t alignment);
   void set_dispatch_size(std::array<uint32_t, 3> size) noexcept {

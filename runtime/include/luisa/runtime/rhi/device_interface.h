@@ -16,6 +16,7 @@
 #include <cstdint>
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace luisa::compute {
 
@@ -31,12 +32,30 @@ struct ResourceCreationInfo {
   void *native_handle = nullptr;
 };
 
+/// A resource a kernel uses without taking it as a parameter
+/// (`buffer->read(i)` in the DSL). Its kernel has one more argument per
+/// captured resource, after the declared ones, which every dispatch binds
+/// to this resource.
+struct CapturedResource {
+  enum class Tag : uint8_t { BUFFER, IMAGE, VOLUME };
+  Tag tag = Tag::BUFFER;
+  uint64_t handle = invalid_resource_handle;
+  /// Buffers: the captured view's byte range and element stride.
+  size_t offset_bytes = 0;
+  size_t size_bytes = 0;
+  size_t stride = 0;
+
+  [[nodiscard]] bool operator==(const CapturedResource &) const noexcept = default;
+};
+
 /// A kernel to compile: the module holding it (MLIR bytecode of the luisa
-/// dialect, with every callable it calls) and its symbol.
+/// dialect, with every callable it calls), its symbol and the resources it
+/// captures.
 struct ShaderModule {
   std::string kernel_symbol;
   uint32_t dimension = 1;
   std::string bytecode;
+  std::vector<CapturedResource> captures;
 };
 
 struct ShaderOption {
