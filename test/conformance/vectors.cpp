@@ -163,3 +163,94 @@ TEST_F(Conformance, GeometryBuiltins) {
   EXPECT_LE(worst[5], 3.0) << "length";
   EXPECT_LE(worst[6], 3.0) << "distance";
 }
+
+TEST_F(Conformance, ReductionsClampAndHints) {
+  // Integer reductions wrap like the host's unsigned arithmetic; clamp on
+  // integers is exact; float reductions and length_squared are within N
+  // ulps; assume() and an unreachable() that never runs change nothing.
+  Kernel1D kernel = [](BufferVar<int4> a, BufferVar<int4> b, BufferInt ints,
+                       BufferVar<float4> f, BufferFloat floats, UInt n) {
+    UInt i = dispatch_id().x;
+    assume(i < n);
+    Int4 x = a.read(i);
+    Int4 y = b.read(i);
+    ints.write(i * 8u, reduce_sum(x));
+    ints.write(i * 8u + 1u, reduce_product(x));
+    ints.write(i * 8u + 2u, reduce_min(x));
+    ints.write(i * 8u + 3u, reduce_max(x));
+    Int lo = min(y.x, y.y), hi = max(y.x, y.y);
+    ints.write(i * 8u + 4u, clamp(x.x, lo, hi));
+    UInt ulo = min(as<uint>(y.z), as<uint>(y.w)), uhi = max(as<uint>(y.z), as<uint>(y.w));
+    ints.write(i * 8u + 5u, as<int>(clamp(as<uint>(x.y), ulo, uhi)));
+    Int4 c = clamp(x, make_int4(-100), make_int4(100));
+    ints.write(i * 8u + 6u, reduce_sum(c));
+    $switch (i % 3u) {
+      $case (0u) { ints.write(i * 8u + 7u, 10); };
+      $case (1u) { ints.write(i * 8u + 7u, 11); };
+      $case (2u) { ints.write(i * 8u + 7u, 12); };
+      $default { unreachable(); };
+    };
+    Float4 v = f.read(i);
+    floats.write(i * 5u, reduce_sum(v));
+    floats.write(i * 5u + 1u, reduce_product(v));
+    floats.write(i * 5u + 2u, reduce_min(v));
+    floats.write(i * 5u + 3u, reduce_max(v));
+    floats.write(i * 5u + 4u, length_squared(v));
+  };
+  auto shader = device().compile(kernel);
+  std::vector<int> edges = int_edge_values();
+  const size_t n = 1000;
+  std::vector<int4> xs(n), ys(n);
+  std::vector<float4> vs(n);
+  std::vector<float3> r = sample_vectors(n * 2, 9);
+  for (size_t i = 0; i < n; ++i) {
+    auto e = [&](size_t k) { return edges[(i * 7 + k * 5 + i / 3) % edges.size()]; };
+    xs[i] = int4{e(0), e(1), e(2), e(3)};
+    ys[i] = int4{e(4), e(5), e(6), e(7)};
+    vs[i] = float4{r[2 * i].x, r[2 * i].y, r[2 * i + 1].z, r[2 * i + 1].x};
+  }
+  auto a = upload(xs), b = upload(ys);
+  auto f = upload(vs);
+  auto ints = zeros<int>(n * 8);
+  auto floats = zeros<float>(n * 5);
+  stream() << shader(a, b, ints, f, floats, uint(n)).dispatch(n) << synchronize();
+  std::vector<int> gi = download(ints);
+  std::vector<float> gf = download(floats);
+  double worst[5] = {};
+  for (size_t i = 0; i < n; ++i) {
+    int4 x = xs[i], y = ys[i];
+    auto u = [](int v) { return uint32_t(v); };
+    ASSERT_EQ(gi[i * 8], int(u(x.x) + u(x.y) + u(x.z) + u(x.w))) << i;
+    ASSERT_EQ(gi[i * 8 + 1], int(u(x.x) * u(x.y) * u(x.z) * u(x.w))) << i;
+    ASSERT_EQ(gi[i * 8 + 2], std::min({x.x, x.y, x.z, x.w})) << i;
+    ASSERT_EQ(gi[i * 8 + 3], std::max({x.x, x.y, x.z, x.w})) << i;
+    ASSERT_EQ(gi[i * 8 + 4], std::clamp(x.x, std::min(y.x, y.y), std::max(y.x, y.y))) << i;
+    ASSERT_EQ(u(gi[i * 8 + 5]),
+              std::clamp(u(x.y), std::min(u(y.z), u(y.w)), std::max(u(y.z), u(y.w))))
+        << i;
+    uint32_t cs = 0;
+    for (int c = 0; c < 4; ++c)
+      cs += u(std::clamp(x[c], -100, 100));
+    ASSERT_EQ(gi[i * 8 + 6], int(cs)) << i;
+    ASSERT_EQ(gi[i * 8 + 7], int(10 + i % 3)) << i;
+    float4 v = vs[i];
+    double sum = 0, product = 1, squares = 0, magnitude = 0;
+    for (int c = 0; c < 4; ++c) {
+      sum += v[c];
+      magnitude += std::abs(v[c]);
+      product *= v[c];
+      squares += double(v[c]) * v[c];
+    }
+    // Sums cancel: measured against the magnitude of the terms.
+    worst[0] = std::max(worst[0], std::abs(gf[i * 5] - sum) / (magnitude * 0x1p-24));
+    worst[1] = std::max(worst[1], ulp_error(gf[i * 5 + 1], product));
+    ASSERT_EQ(gf[i * 5 + 2], std::min({v.x, v.y, v.z, v.w})) << i;
+    ASSERT_EQ(gf[i * 5 + 3], std::max({v.x, v.y, v.z, v.w})) << i;
+    worst[4] = std::max(worst[4], ulp_error(gf[i * 5 + 4], squares));
+  }
+  std::printf("[ measured ] reduce_sum: %.2f ulp, reduce_product: %.2f ulp, "
+              "length_squared: %.2f ulp\n", worst[0], worst[1], worst[4]);
+  EXPECT_LE(worst[0], 4.0) << "reduce_sum";
+  EXPECT_LE(worst[1], 4.0) << "reduce_product";
+  EXPECT_LE(worst[4], 4.0) << "length_squared";
+}
