@@ -2,7 +2,9 @@
 #
 #   make build     bootstrap (install missing Debian packages), configure, build
 #   make test      build, then run every test (lit suites and unit tests) with ctest
-#   make render    build and render the bundled scene (not available yet)
+#   make render    build and render the bundled Cornell box to
+#                  $(BUILD_DIR)/cornell-box.png and .exr (RENDER_FLAGS: more
+#                  luisa-render options, e.g. --spp 256 --device cpu)
 #   make fuzz      run the IR parser fuzzer for FUZZ_SECONDS (default 60)
 #   make docs      regenerate docs/generated/ from the ODS descriptions
 #
@@ -16,6 +18,7 @@ C_COMPILER ?= clang-19
 JOBS ?= $(shell nproc)
 FUZZ_SECONDS ?= 60
 FUZZ_BUILD_DIR ?= build-fuzz
+RENDER_FLAGS ?=
 
 CMAKE_FLAGS = -G Ninja \
   -DCMAKE_BUILD_TYPE=$(BUILD_TYPE) \
@@ -43,10 +46,8 @@ test: build
 	cd $(BUILD_DIR) && ctest --output-on-failure -j $(JOBS)
 
 render: build
-	@echo "make render: the renderer is not built yet." >&2
-	@echo "The Cornell box path tracer arrives with issue #10 (first light);" >&2
-	@echo "until then there is nothing to render, and no image was written." >&2
-	@exit 1
+	$(BUILD_DIR)/bin/luisa-render --spp 64 --resolution 256x256 $(RENDER_FLAGS) \
+	  --output $(BUILD_DIR)/cornell-box.exr --output $(BUILD_DIR)/cornell-box.png
 
 fuzz: bootstrap
 	@scripts/fuzz.sh $(FUZZ_BUILD_DIR) $(FUZZ_SECONDS)

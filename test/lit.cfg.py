@@ -20,7 +20,7 @@ llvm_config.use_default_substitutions()
 # mlir-opt (LLVM 19) writes test inputs our own tools refuse to.
 config.substitutions.append(("mlir-opt", os.path.join(config.llvm_tools_dir, "mlir-opt")))
 
-llvm_config.add_tool_substitutions(["luisa-opt", "luisa-translate", "luisa-dsl-tests", "luisa-example-gradient", "luisa-example-scale"], [config.luisa_tools_dir])
+llvm_config.add_tool_substitutions(["luisa-opt", "luisa-translate", "luisa-dsl-tests", "luisa-example-gradient", "luisa-example-scale", "luisa-render"], [config.luisa_tools_dir])
 
 config.substitutions.append(("%python", config.python_executable))
 config.substitutions.append(("%cxx", config.cxx_compiler))

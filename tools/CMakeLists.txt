@@ -1,2 +1,3 @@
 add_subdirectory(luisa-opt)
 add_subdirectory(luisa-translate)
+add_subdirectory(luisa-render)
