@@ -12,6 +12,7 @@
 //===----------------------------------------------------------------------===//
 
 #include "luisa/codegen/cpu/CpuCodegen.h"
+#include "luisa/codegen/opencl/OpenCLCodegen.h"
 #include "luisa/ir/LuisaDialect.h"
 #include "luisa/ir/ModuleIO.h"
 
@@ -33,6 +34,7 @@ using namespace mlir;
 int main(int argc, char **argv) {
   llvm::InitLLVM initLLVM(argc, argv);
   luisa::cpu::registerToLLVMIRTranslation();
+  luisa::opencl::registerToOpenCLTranslation();
 
   static llvm::cl::opt<std::string> inputFilename(
       llvm::cl::Positional, llvm::cl::desc("<input file>"), llvm::cl::init("-"));
