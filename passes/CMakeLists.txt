@@ -6,6 +6,7 @@ add_subdirectory(include/luisa/passes)
 
 add_library(LuisaPasses
   lib/ExpandMath.cpp
+  lib/ResourceUsage.cpp
 )
 add_dependencies(LuisaPasses LuisaPassesIncGen)
 target_include_directories(LuisaPasses PUBLIC

@@ -258,3 +258,27 @@ TEST(Runtime, DestroyedCapturesAreRejectedAtDispatch) {
   Buffer<int> taken = std::move(moved);
   EXPECT_THROW(({ Kernel1D bad = [&] { moved->write(0u, 1); }; }), DslError);
 }
+
+TEST(Runtime, DispatchesCarryTheKernelsResourceUsage) {
+  Device &device = cpu();
+  Buffer<float> captured = device.create_buffer<float>(4);
+  Callable add_to = [](BufferFloat b, UInt i, Float x) { b.write(i, b.read(i) + x); };
+  Kernel1D k = [&](BufferFloat in, BufferFloat out, BufferFloat sized, Float x) {
+    UInt i = dispatch_id().x;
+    add_to(out, i, in.read(i) + x + cast<float>(sized.size()));
+    captured->write(i, x);
+  };
+  auto shader = device.compile(k);
+  using U = ResourceUsage;
+  EXPECT_EQ(shader.argument_usage(),
+            (std::vector<U>{U::READ, U::READ_WRITE, U::NONE, U::NONE, U::WRITE}));
+  Buffer<float> a = device.create_buffer<float>(4), b = device.create_buffer<float>(4);
+  std::unique_ptr<Command> command = shader(a, b, a, 1.f).dispatch(4);
+  auto &dispatch = static_cast<ShaderDispatchCommand &>(*command);
+  ASSERT_EQ(dispatch.arguments().size(), 5u);
+  EXPECT_EQ(dispatch.arguments()[0].usage, U::READ);
+  EXPECT_EQ(dispatch.arguments()[1].usage, U::READ_WRITE);
+  EXPECT_EQ(dispatch.arguments()[2].usage, U::NONE);
+  EXPECT_EQ(dispatch.arguments()[4].usage, U::WRITE);
+  EXPECT_TRUE(dispatch.arguments()[4].captured);
+}

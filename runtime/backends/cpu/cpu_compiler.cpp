@@ -5,6 +5,7 @@
 #include "luisa/ir/LuisaDialect.h"
 #include "luisa/ir/LuisaOps.h"
 #include "luisa/ir/ModuleIO.h"
+#include "luisa/passes/Passes.h"
 #include "luisa/runtime/error.h"
 
 #include "mlir/IR/Diagnostics.h"
@@ -82,6 +83,11 @@ CpuShader::~CpuShader() {
     llvm::consumeError(jit->getExecutionSession().removeJITDylib(*library));
 }
 
+std::vector<ResourceUsage> CpuDevice::shader_argument_usage(uint64_t handle) const {
+  std::shared_ptr<CpuShader> shader = lookup(_shaders, handle);
+  return shader ? shader->usage : std::vector<ResourceUsage>{};
+}
+
 ResourceCreationInfo CpuDevice::create_shader(const ShaderModule &module,
                                               const ShaderOption &option) {
   std::string where = "kernel @" + module.kernel_symbol;
@@ -113,6 +119,12 @@ ResourceCreationInfo CpuDevice::create_shader(const ShaderModule &module,
   for (luisa::cpu::KernelInfo &info : luisa::cpu::getKernelInfo(*ir))
     if (info.name == module.kernel_symbol)
       shader->info = std::move(info);
+  luisa::ir::annotateResourceUsage(*ir);
+  for (unsigned i = 0; i < kernel.getNumArguments(); ++i) {
+    std::optional<luisa::ir::Usage> usage = luisa::ir::getArgumentUsage(kernel, i);
+    shader->usage.push_back(usage ? static_cast<ResourceUsage>(*usage)
+                                  : ResourceUsage::NONE);
+  }
 
   luisa::cpu::CodegenOptions options;
   options.fastMath = option.fast_math;

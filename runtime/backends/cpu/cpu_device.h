@@ -57,6 +57,8 @@ struct CpuTexture {
 
 struct CpuShader {
   luisa::cpu::KernelInfo info;
+  /// How the kernel uses each argument (the IR's usage analysis).
+  std::vector<ResourceUsage> usage;
   /// The kernel's symbol and where it was defined, for error messages.
   std::string display_name;
   luisa::cpu::BlockRangeEntry block_entry = nullptr;
@@ -122,6 +124,7 @@ public:
   ResourceCreationInfo create_shader(const ShaderModule &module,
                                      const ShaderOption &option) override;
   void destroy_shader(uint64_t handle) noexcept override;
+  std::vector<ResourceUsage> shader_argument_usage(uint64_t handle) const override;
 
 private:
   template <typename T>

@@ -8,7 +8,13 @@
 #ifndef LUISA_PASSES_PASSES_H
 #define LUISA_PASSES_PASSES_H
 
+#include "luisa/ir/LuisaAttributes.h"
+
+#include "mlir/IR/BuiltinOps.h"
+#include "mlir/Interfaces/FunctionInterfaces.h"
 #include "mlir/Pass/Pass.h"
+
+#include <optional>
 
 namespace mlir {
 class RewritePatternSet;
@@ -22,6 +28,15 @@ namespace luisa::ir {
 /// The rewrites of the luisa-expand-math pass, for code generators that run
 /// them inside their own conversion.
 void populateExpandMathPatterns(mlir::RewritePatternSet &patterns);
+
+/// How argument `index` of a kernel or callable uses its resource, as the
+/// luisa-resource-usage pass annotated it (std::nullopt when it did not run
+/// or the argument is not a resource).
+std::optional<Usage> getArgumentUsage(mlir::FunctionOpInterface function,
+                                      unsigned index);
+
+/// Runs the analysis of luisa-resource-usage and annotates `module`.
+void annotateResourceUsage(mlir::ModuleOp module);
 
 #define GEN_PASS_REGISTRATION
 #include "luisa/passes/Passes.h.inc"

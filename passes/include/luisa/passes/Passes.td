@@ -27,4 +27,21 @@ def ExpandMath : Pass<"luisa-expand-math"> {
                            "::mlir::vector::VectorDialect"];
 }
 
+def ResourceUsage : Pass<"luisa-resource-usage", "::mlir::ModuleOp"> {
+  let summary = "annotate how every function uses each of its resource arguments";
+  let description = [{
+    Gives every resource argument (buffer, image, volume, bindless array,
+    accel) of every kernel and callable the argument attribute
+    `luisa.usage = #luisa.usage<none|read|write|read_write>`: the union of
+    the memory effects of the ops that use it (`buffer_read` reads,
+    `buffer_write` writes, atomics read and write, `buffer_size` and
+    `image_size` touch no memory) and, where it is passed to a callable, of
+    the callee's usage of that parameter. Callables are analysed before
+    their callers (the IR has no recursion). An existing annotation is
+    replaced, so the pass is idempotent. The runtime's command scheduler
+    reads the kernels' annotations to build each dispatch's read and write
+    sets.
+  }];
+}
+
 #endif // LUISA_PASSES_PASSES_TD

@@ -144,7 +144,8 @@ public:
          const ShaderOption &option)
       : Resource{device, Tag::SHADER,
                  device->create_shader(module, option).handle},
-        _name{module.kernel_symbol}, _captures{module.captures} {}
+        _name{module.kernel_symbol}, _captures{module.captures},
+        _usage{device->shader_argument_usage(handle())} {}
 
   [[nodiscard]] ShaderInvoke<N>
   operator()(detail::shader_argument_t<Args>... args) const {
@@ -155,6 +156,8 @@ public:
     size_t index = 0;
     (detail::encode_argument(*command, index++, args), ...);
     detail::encode_captures(*command, _captures);
+    for (size_t i = 0; i < _usage.size(); ++i)
+      command->set_usage(i, _usage[i]);
     return ShaderInvoke<N>{std::move(command)};
   }
 
@@ -165,10 +168,16 @@ public:
   [[nodiscard]] const std::vector<CapturedResource> &captures() const noexcept {
     return _captures;
   }
+  /// How the kernel uses each argument (declared, then captured), from the
+  /// IR's usage analysis; empty when the backend does not say.
+  [[nodiscard]] const std::vector<ResourceUsage> &argument_usage() const noexcept {
+    return _usage;
+  }
 
 private:
   std::string _name;
   std::vector<CapturedResource> _captures;
+  std::vector<ResourceUsage> _usage;
 };
 
 } // namespace luisa::compute

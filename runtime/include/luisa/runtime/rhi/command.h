@@ -121,6 +121,11 @@ private:
   void *_data;
 };
 
+/// How a kernel uses a resource argument, from the IR's usage analysis
+/// (the luisa-resource-usage pass): what the command scheduler orders
+/// commands by. READ_WRITE when the backend does not know.
+enum class ResourceUsage : uint8_t { NONE = 0, READ = 1, WRITE = 2, READ_WRITE = 3 };
+
 /// A kernel dispatch with its encoded arguments, in the kernel's parameter
 /// order: resources by handle (buffers as a byte range), values as bytes in
 /// the memory layout of docs/ir.md.
@@ -137,6 +142,8 @@ public:
     size_t stride = 0;
     /// Bound to a resource the kernel captures, not passed by the caller.
     bool captured = false;
+    /// Resources: how the kernel uses it.
+    ResourceUsage usage = ResourceUsage::READ_WRITE;
   };
 
   ShaderDispatchCommand(uint64_t shader, std::string kernel_name) noexcept
@@ -152,6 +159,11 @@ public:
     _arguments.push_back({Argument::Tag::TEXTURE, handle, 0, 0, 0, captured});
   }
   void encode_uniform(const void *data, size_t size, size_t alignment);
+  /// Records how the kernel uses the resource of argument `index`.
+  void set_usage(size_t index, ResourceUsage usage) noexcept {
+    if (index < _arguments.size())
+      _arguments[index].usage = usage;
+  }
   void set_dispatch_size(std::array<uint32_t, 3> size) noexcept {
     _dispatch_size = size;
   }

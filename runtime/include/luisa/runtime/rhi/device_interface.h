@@ -97,6 +97,13 @@ public:
   /// uses what the backend cannot run.
   [[nodiscard]] virtual ResourceCreationInfo
   create_shader(const ShaderModule &module, const ShaderOption &option) = 0;
+  /// How the kernel of a shader uses each of its arguments (NONE for
+  /// values), in argument order; empty when the backend does not know.
+  [[nodiscard]] virtual std::vector<ResourceUsage>
+  shader_argument_usage(uint64_t shader) const {
+    (void)shader;
+    return {};
+  }
   virtual void destroy_shader(uint64_t handle) noexcept = 0;
 };
 
