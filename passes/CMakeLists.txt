@@ -7,6 +7,9 @@ add_subdirectory(include/luisa/passes)
 add_library(LuisaPasses
   lib/ExpandMath.cpp
   lib/ResourceUsage.cpp
+  lib/LoopPasses.cpp
+  lib/ScopeNarrowing.cpp
+  lib/Pipelines.cpp
 )
 add_dependencies(LuisaPasses LuisaPassesIncGen)
 target_include_directories(LuisaPasses PUBLIC

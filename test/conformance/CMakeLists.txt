@@ -29,3 +29,33 @@ foreach(backend cpu opencl vulkan)
     LABELS conformance
     SKIP_REGULAR_EXPRESSION "SKIPPED: backend")
 endforeach()
+# PoCL would otherwise write its kernel cache under ~/.cache/pocl.
+set_tests_properties(conformance.opencl PROPERTIES
+  ENVIRONMENT "POCL_CACHE_DIR=${CMAKE_BINARY_DIR}/pocl-cache")
+
+# The differential test of the IR passes (docs/passes.md): the whole suite
+# passes with the default pipeline (the entries above), with no pass, with
+# the fast-compile pipeline and with the default pipeline minus each pass in
+# turn. LUISA_PIPELINE overrides every shader's ShaderOption::pipeline.
+set(LUISA_PIPELINE_VARIANTS
+  "none:none"
+  "fast-compile:fast-compile"
+  "no-narrow-scopes:luisa-licm,luisa-unroll,canonicalize,cse,luisa-licm"
+  "no-licm:luisa-narrow-scopes,luisa-unroll,canonicalize,cse"
+  "no-unroll:luisa-narrow-scopes,luisa-licm,canonicalize,cse,luisa-licm"
+  "no-cleanup:luisa-narrow-scopes,luisa-licm,luisa-unroll,luisa-licm"
+  "unroll-by-4:luisa-narrow-scopes,luisa-licm,luisa-unroll{factor=4},canonicalize,cse,luisa-licm")
+foreach(backend cpu opencl)
+  foreach(variant ${LUISA_PIPELINE_VARIANTS})
+    string(FIND "${variant}" ":" colon)
+    string(SUBSTRING "${variant}" 0 ${colon} label)
+    math(EXPR start "${colon} + 1")
+    string(SUBSTRING "${variant}" ${start} -1 pipeline)
+    add_test(NAME conformance.${backend}.pipeline.${label}
+      COMMAND luisa-conformance --backend=${backend})
+    set_tests_properties(conformance.${backend}.pipeline.${label} PROPERTIES
+      LABELS "conformance;passes"
+      SKIP_REGULAR_EXPRESSION "SKIPPED: backend"
+      ENVIRONMENT "LUISA_PIPELINE=${pipeline};POCL_CACHE_DIR=${CMAKE_BINARY_DIR}/pocl-cache")
+  endforeach()
+endforeach()

@@ -34,6 +34,7 @@ int main(int argc, char **argv) {
   llvm::InitLLVM initLLVM(argc, argv);
   registerTransformsPasses();
   luisa::ir::registerLuisaPasses();
+  luisa::ir::registerPipelines();
   luisa::cpu::registerConvertLuisaToLLVMPass();
   DialectRegistry registry;
   luisa::ir::registerLuisaDialects(registry);

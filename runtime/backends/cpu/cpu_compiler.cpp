@@ -2,6 +2,8 @@
 
 #include "cpu_device.h"
 
+#include <cstdlib>
+
 #include "luisa/ir/LuisaDialect.h"
 #include "luisa/ir/LuisaOps.h"
 #include "luisa/ir/ModuleIO.h"
@@ -10,6 +12,7 @@
 
 #include "mlir/IR/Diagnostics.h"
 #include "mlir/IR/MLIRContext.h"
+#include "mlir/Pass/PassManager.h"
 
 #include "llvm/ExecutionEngine/Orc/ExecutionUtils.h"
 #include "llvm/ExecutionEngine/Orc/JITTargetMachineBuilder.h"
@@ -83,6 +86,21 @@ CpuShader::~CpuShader() {
     llvm::consumeError(jit->getExecutionSession().removeJITDylib(*library));
 }
 
+/// Runs the IR passes the option (or LUISA_PIPELINE) names.
+static void run_pipeline(mlir::ModuleOp module, const ShaderOption &option,
+                         const std::string &where, std::string &diagnostics) {
+  const char *env = std::getenv("LUISA_PIPELINE");
+  std::string pipeline = env && *env ? env : option.pipeline;
+  mlir::PassManager pm(module.getContext());
+  std::string errors;
+  llvm::raw_string_ostream stream(errors);
+  if (mlir::failed(luisa::ir::buildPipeline(pm, pipeline, stream)))
+    throw RuntimeError(where + ": unknown pass pipeline '" + pipeline + "': " + errors);
+  if (mlir::failed(pm.run(module)))
+    throw RuntimeError(where + ": the pass pipeline '" + pipeline + "' failed:" +
+                       diagnostics);
+}
+
 std::vector<ResourceUsage> CpuDevice::shader_argument_usage(uint64_t handle) const {
   std::shared_ptr<CpuShader> shader = lookup(_shaders, handle);
   return shader ? shader->usage : std::vector<ResourceUsage>{};
@@ -119,7 +137,7 @@ ResourceCreationInfo CpuDevice::create_shader(const ShaderModule &module,
   for (luisa::cpu::KernelInfo &info : luisa::cpu::getKernelInfo(*ir))
     if (info.name == module.kernel_symbol)
       shader->info = std::move(info);
-  luisa::ir::annotateResourceUsage(*ir);
+  run_pipeline(*ir, option, where, diagnostics);
   for (unsigned i = 0; i < kernel.getNumArguments(); ++i) {
     std::optional<luisa::ir::Usage> usage = luisa::ir::getArgumentUsage(kernel, i);
     shader->usage.push_back(usage ? static_cast<ResourceUsage>(*usage)

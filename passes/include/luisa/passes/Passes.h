@@ -17,6 +17,7 @@
 #include <optional>
 
 namespace mlir {
+class OpPassManager;
 class RewritePatternSet;
 } // namespace mlir
 
@@ -37,6 +38,16 @@ std::optional<Usage> getArgumentUsage(mlir::FunctionOpInterface function,
 
 /// Runs the analysis of luisa-resource-usage and annotates `module`.
 void annotateResourceUsage(mlir::ModuleOp module);
+
+/// The named pipelines (docs/passes.md).
+void buildDefaultPipeline(mlir::OpPassManager &pm);
+void buildFastCompilePipeline(mlir::OpPassManager &pm);
+/// "default", "fast-compile", "none" (usage annotations only) or a textual
+/// pass pipeline (to which the usage annotations are appended).
+mlir::LogicalResult buildPipeline(mlir::OpPassManager &pm, llvm::StringRef name,
+                                  llvm::raw_ostream &errors);
+/// Registers --luisa-default-pipeline and --luisa-fast-compile-pipeline.
+void registerPipelines();
 
 #define GEN_PASS_REGISTRATION
 #include "luisa/passes/Passes.h.inc"

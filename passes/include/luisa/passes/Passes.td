@@ -44,4 +44,68 @@ def ResourceUsage : Pass<"luisa-resource-usage", "::mlir::ModuleOp"> {
   }];
 }
 
+def Unroll : Pass<"luisa-unroll"> {
+  let summary = "unroll luisa.for loops fully or by a factor";
+  let description = [{
+    Unrolls a `luisa.for` with a constant trip count completely when the
+    body's ops times the trip count fit in `max-ops`, and any other loop by
+    `factor` (a main loop of `factor` copies of the body, then the
+    original loop for the remaining iterations). The DSL's hints override
+    both: `unroll(full)` unrolls a constant-trip-count loop whatever its
+    size, `unroll(N)` by N, `unroll(1)` never. Innermost loops go first.
+    Left alone: loops whose body ends in a return or unreachable, and loops
+    with a `break` or `continue` of their own (one inside a nested loop or
+    switch that targets that construct is fine), which the copies could not
+    express; partial unrolling also needs a constant step.
+  }];
+  let options = [
+    Option<"maxOps", "max-ops", "uint64_t", /*default=*/"512",
+           "the most ops a full unrolling may create">,
+    Option<"factor", "factor", "unsigned", /*default=*/"1",
+           "the unroll factor of loops without a hint (1: none)">
+  ];
+  let statistics = [
+    Statistic<"fullyUnrolled", "fully-unrolled", "loops unrolled completely">,
+    Statistic<"partiallyUnrolled", "partially-unrolled", "loops unrolled by a factor">
+  ];
+  let dependentDialects = ["::mlir::arith::ArithDialect"];
+}
+
+def LoopInvariantCodeMotion : Pass<"luisa-licm"> {
+  let summary = "hoist loop-invariant, side-effect-free ops out of loops";
+  let description = [{
+    Moves every op inside a `luisa.for` or `luisa.loop` (nested regions
+    included) that has no memory effects, is speculatable and has no
+    regions, and whose operands are all defined outside the loop, to just
+    before the loop; repeated until nothing moves, inner loops first. Loads,
+    stores, resource accesses, calls, barriers and ops that may trap (integer
+    division) stay where they are.
+  }];
+  let statistics = [
+    Statistic<"hoisted", "hoisted", "ops moved out of loops">
+  ];
+}
+
+def NarrowScopes : Pass<"luisa-narrow-scopes"> {
+  let summary = "move variables into the innermost region that uses them";
+  let description = [{
+    Moves each `luisa.var` into the innermost region holding all its uses
+    (including those through the references `luisa.member` and
+    `luisa.index` derive from it), just before the first op there that uses
+    it; code generators then give it the smallest scope, and later passes
+    see a smaller live range. Moving into an `if` or `switch` region is
+    always safe: the region runs at most once each time the variable's
+    region does, and nothing outside it reads the variable. Moving into the
+    body of a `luisa.for` or `luisa.loop` makes the initialization run every
+    iteration, so it is done only when the first op of the body that
+    touches the variable is a `luisa.store` of the whole variable: no value
+    is carried across iterations and no zero-initialization is observed.
+    Variables are never moved out of a region, and `luisa.shared` never
+    moves. Idempotent.
+  }];
+  let statistics = [
+    Statistic<"moved", "moved", "variables moved into a narrower region">
+  ];
+}
+
 #endif // LUISA_PASSES_PASSES_TD

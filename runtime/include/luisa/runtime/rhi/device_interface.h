@@ -66,6 +66,11 @@ struct ShaderOption {
   bool bounds_checks = true;
   /// Backend optimization level, 0 to 3.
   uint32_t opt_level = 3;
+  /// The IR passes run before code generation (docs/passes.md): "default",
+  /// "fast-compile", "none" or a textual pass pipeline. The environment
+  /// variable LUISA_PIPELINE, when set, overrides it (for differential
+  /// testing).
+  std::string pipeline = "default";
 };
 
 class DeviceInterface {

@@ -1,0 +1,73 @@
+//===- Pipelines.cpp - the named pass pipelines ---------------------------===//
+//
+// --luisa-default-pipeline and --luisa-fast-compile-pipeline; the order and
+// the reasons for it are in docs/passes.md.
+//
+//===----------------------------------------------------------------------===//
+
+#include "luisa/passes/Passes.h"
+
+#include "mlir/Pass/PassManager.h"
+#include "mlir/Pass/PassRegistry.h"
+#include "mlir/Transforms/Passes.h"
+
+#include <mutex>
+
+using namespace mlir;
+
+void luisa::ir::buildDefaultPipeline(OpPassManager &pm) {
+  // Smallest scopes first, so that variables local to a loop body are
+  // visibly so; then hoist invariants before unrolling copies them; clean
+  // up what unrolling exposed (constant induction values fold); hoist again
+  // what the clean-up made invariant; annotate usage on the final code.
+  pm.addPass(createNarrowScopes());
+  pm.addPass(createLoopInvariantCodeMotion());
+  pm.addPass(createUnroll());
+  pm.addPass(createCanonicalizerPass());
+  pm.addPass(createCSEPass());
+  pm.addPass(createLoopInvariantCodeMotion());
+  pm.addPass(createResourceUsage());
+}
+
+void luisa::ir::buildFastCompilePipeline(OpPassManager &pm) {
+  // Only what the runtime needs: the usage annotations.
+  pm.addPass(createResourceUsage());
+}
+
+LogicalResult luisa::ir::buildPipeline(OpPassManager &pm, llvm::StringRef name,
+                                       llvm::raw_ostream &errors) {
+  if (name.empty() || name == "default") {
+    buildDefaultPipeline(pm);
+    return success();
+  }
+  if (name == "fast-compile") {
+    buildFastCompilePipeline(pm);
+    return success();
+  }
+  if (name == "none") {
+    pm.addPass(createResourceUsage());
+    return success();
+  }
+  // A textual pipeline, e.g. "luisa-licm,luisa-unroll{factor=2}"; the usage
+  // annotations are always added at the end. Parsing needs the passes in
+  // MLIR's registry, which a backend has not filled.
+  static std::once_flag registered;
+  std::call_once(registered, [] {
+    luisa::ir::registerLuisaPasses();
+    registerCanonicalizerPass();
+    registerCSEPass();
+  });
+  if (failed(parsePassPipeline(name, pm, errors)))
+    return failure();
+  pm.addPass(createResourceUsage());
+  return success();
+}
+
+void luisa::ir::registerPipelines() {
+  PassPipelineRegistration<>("luisa-default-pipeline",
+                             "narrow scopes, LICM, unroll, canonicalize, CSE, "
+                             "LICM, resource usage",
+                             buildDefaultPipeline);
+  PassPipelineRegistration<>("luisa-fast-compile-pipeline",
+                             "resource usage only", buildFastCompilePipeline);
+}
