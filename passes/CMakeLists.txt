@@ -10,6 +10,7 @@ add_library(LuisaPasses
   lib/LoopPasses.cpp
   lib/ScopeNarrowing.cpp
   lib/Pipelines.cpp
+  lib/Devirtualize.cpp
 )
 add_dependencies(LuisaPasses LuisaPassesIncGen)
 target_include_directories(LuisaPasses PUBLIC

@@ -71,6 +71,7 @@ Value constantOf(OpBuilder &builder, Location loc, Type type, const APInt &value
 
 struct UnrollPass : luisa::ir::impl::UnrollBase<UnrollPass> {
   using UnrollBase::UnrollBase;
+  uint64_t fullyUnrolled = 0, partiallyUnrolled = 0;
 
   void runOnOperation() override {
     // Innermost loops first, so that a budget sees what nested unrolling
@@ -94,6 +95,10 @@ struct UnrollPass : luisa::ir::impl::UnrollBase<UnrollPass> {
       if (f > 1 && (!trips || *trips >= f) && unrollByFactor(loop, f))
         ++partiallyUnrolled;
     }
+    if (report)
+      mlir::emitRemark(getOperation()->getLoc()) << "luisa-unroll: " << fullyUnrolled
+                                   << " loops unrolled fully, " << partiallyUnrolled
+                                   << " by a factor";
   }
 
   void unrollFully(ForOp loop, uint64_t trips) {
@@ -179,6 +184,9 @@ bool isHoistable(Operation *op) {
 
 struct LoopInvariantCodeMotionPass
     : luisa::ir::impl::LoopInvariantCodeMotionBase<LoopInvariantCodeMotionPass> {
+  using LoopInvariantCodeMotionBase::LoopInvariantCodeMotionBase;
+  uint64_t hoisted = 0;
+
   void runOnOperation() override {
     // Inner loops first: what leaves an inner loop may leave the outer one.
     SmallVector<Operation *> loops;
@@ -206,6 +214,8 @@ struct LoopInvariantCodeMotionPass
         }
       }
     }
+    if (report)
+      mlir::emitRemark(getOperation()->getLoc()) << "luisa-licm: " << hoisted << " hoisting moves (an op leaving a nest of N loops counts N)";
   }
 };
 

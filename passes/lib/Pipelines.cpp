@@ -16,15 +16,19 @@
 using namespace mlir;
 
 void luisa::ir::buildDefaultPipeline(OpPassManager &pm) {
-  // Smallest scopes first, so that variables local to a loop body are
-  // visibly so; then hoist invariants before unrolling copies them; clean
-  // up what unrolling exposed (constant induction values fold); hoist again
-  // what the clean-up made invariant; annotate usage on the final code.
+  // Devirtualize first: the cases it removes are code no later pass needs
+  // to look at. Smallest scopes next, so that variables local to a loop body
+  // are visibly so; then hoist invariants before unrolling copies them;
+  // clean up what unrolling exposed (constant induction values fold, and
+  // switches on them devirtualize); hoist again what the clean-up made
+  // invariant; annotate usage on the final code.
+  pm.addPass(createDevirtualize());
   pm.addPass(createNarrowScopes());
   pm.addPass(createLoopInvariantCodeMotion());
   pm.addPass(createUnroll());
   pm.addPass(createCanonicalizerPass());
   pm.addPass(createCSEPass());
+  pm.addPass(createDevirtualize());
   pm.addPass(createLoopInvariantCodeMotion());
   pm.addPass(createResourceUsage());
 }
@@ -65,8 +69,8 @@ LogicalResult luisa::ir::buildPipeline(OpPassManager &pm, llvm::StringRef name,
 
 void luisa::ir::registerPipelines() {
   PassPipelineRegistration<>("luisa-default-pipeline",
-                             "narrow scopes, LICM, unroll, canonicalize, CSE, "
-                             "LICM, resource usage",
+                             "devirtualize, narrow scopes, LICM, unroll, "
+                             "canonicalize, CSE, devirtualize, LICM, resource usage",
                              buildDefaultPipeline);
   PassPipelineRegistration<>("luisa-fast-compile-pipeline",
                              "resource usage only", buildFastCompilePipeline);

@@ -51,12 +51,18 @@ Region *commonRegion(ArrayRef<Operation *> ops) {
 }
 
 struct NarrowScopesPass : luisa::ir::impl::NarrowScopesBase<NarrowScopesPass> {
+  using NarrowScopesBase::NarrowScopesBase;
+  uint64_t moved = 0;
+
   void runOnOperation() override {
     SmallVector<VarOp> vars;
     getOperation()->walk([&](VarOp var) { vars.push_back(var); });
     for (VarOp var : vars)
       if (narrow(var))
         ++moved;
+    if (report)
+      mlir::emitRemark(getOperation()->getLoc()) << "luisa-narrow-scopes: " << moved
+                                   << " variables moved";
   }
 
   bool narrow(VarOp var) {

@@ -40,11 +40,12 @@ set_tests_properties(conformance.opencl PROPERTIES
 set(LUISA_PIPELINE_VARIANTS
   "none:none"
   "fast-compile:fast-compile"
-  "no-narrow-scopes:luisa-licm,luisa-unroll,canonicalize,cse,luisa-licm"
-  "no-licm:luisa-narrow-scopes,luisa-unroll,canonicalize,cse"
-  "no-unroll:luisa-narrow-scopes,luisa-licm,canonicalize,cse,luisa-licm"
-  "no-cleanup:luisa-narrow-scopes,luisa-licm,luisa-unroll,luisa-licm"
-  "unroll-by-4:luisa-narrow-scopes,luisa-licm,luisa-unroll{factor=4},canonicalize,cse,luisa-licm")
+  "no-devirtualize:luisa-narrow-scopes,luisa-licm,luisa-unroll,canonicalize,cse,luisa-licm"
+  "no-narrow-scopes:luisa-devirtualize,luisa-licm,luisa-unroll,canonicalize,cse,luisa-devirtualize,luisa-licm"
+  "no-licm:luisa-devirtualize,luisa-narrow-scopes,luisa-unroll,canonicalize,cse,luisa-devirtualize"
+  "no-unroll:luisa-devirtualize,luisa-narrow-scopes,luisa-licm,canonicalize,cse,luisa-devirtualize,luisa-licm"
+  "no-cleanup:luisa-devirtualize,luisa-narrow-scopes,luisa-licm,luisa-unroll,luisa-devirtualize,luisa-licm"
+  "unroll-by-4:luisa-devirtualize,luisa-narrow-scopes,luisa-licm,luisa-unroll{factor=4},canonicalize,cse,luisa-devirtualize,luisa-licm")
 foreach(backend cpu opencl)
   foreach(variant ${LUISA_PIPELINE_VARIANTS})
     string(FIND "${variant}" ":" colon)

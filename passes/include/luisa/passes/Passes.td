@@ -62,11 +62,9 @@ def Unroll : Pass<"luisa-unroll"> {
     Option<"maxOps", "max-ops", "uint64_t", /*default=*/"512",
            "the most ops a full unrolling may create">,
     Option<"factor", "factor", "unsigned", /*default=*/"1",
-           "the unroll factor of loops without a hint (1: none)">
-  ];
-  let statistics = [
-    Statistic<"fullyUnrolled", "fully-unrolled", "loops unrolled completely">,
-    Statistic<"partiallyUnrolled", "partially-unrolled", "loops unrolled by a factor">
+           "the unroll factor of loops without a hint (1: none)">,
+    Option<"report", "report", "bool", /*default=*/"false",
+           "emit a remark on the module with what the pass changed">
   ];
   let dependentDialects = ["::mlir::arith::ArithDialect"];
 }
@@ -81,8 +79,9 @@ def LoopInvariantCodeMotion : Pass<"luisa-licm"> {
     stores, resource accesses, calls, barriers and ops that may trap (integer
     division) stay where they are.
   }];
-  let statistics = [
-    Statistic<"hoisted", "hoisted", "ops moved out of loops">
+  let options = [
+    Option<"report", "report", "bool", /*default=*/"false",
+           "emit a remark on the module with what the pass changed">
   ];
 }
 
@@ -103,9 +102,36 @@ def NarrowScopes : Pass<"luisa-narrow-scopes"> {
     Variables are never moved out of a region, and `luisa.shared` never
     moves. Idempotent.
   }];
-  let statistics = [
-    Statistic<"moved", "moved", "variables moved into a narrower region">
+  let options = [
+    Option<"report", "report", "bool", /*default=*/"false",
+           "emit a remark on the module with what the pass changed">
   ];
 }
+
+def Devirtualize : Pass<"luisa-devirtualize", "::mlir::ModuleOp"> {
+  let summary = "prune the cases of luisa.switch its value cannot take";
+  let description = [{
+    For each `luisa.switch` (innermost first): works out what its value can
+    be — a constant, the range left by `arith.andi`/`remui`/`minui`/`shrui`
+    with a constant, `arith.extui`, an `arith.select` of two such values —
+    and, for a switch with an `interface`, the tag set its kernel is
+    specialized to (`luisa.tag_sets = {Material = array<i64: 0, 2>}` on the
+    kernel, which the host attaches); removes the cases outside that set;
+    makes the default `luisa.unreachable` when the cases cover every
+    possible value; and when one case (or only the default) is left,
+    replaces the switch by that region's code, provided the region has no
+    `break` of the switch other than its last op. Calls that collapsing made
+    unconditional are inlined when the callee returns only at its end.
+  }];
+  let options = [
+    Option<"report", "report", "bool", /*default=*/"false",
+           "emit a remark on the module with what the pass changed">
+  ];
+}
+
+// The passes count what they change in plain counters and, with
+// `report=true`, say so in a remark: Debian's LLVM is built without
+// statistics (LLVM_ENABLE_STATS is off), so -mlir-pass-statistics prints an
+// empty report.
 
 #endif // LUISA_PASSES_PASSES_TD
