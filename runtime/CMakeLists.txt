@@ -29,3 +29,21 @@ target_compile_definitions(LuisaRuntime PRIVATE LUISA_BACKEND_CPU)
 target_link_libraries(LuisaRuntime
   PUBLIC LuisaRuntimeCore LuisaBackendCPU
   PRIVATE luisa_compile_options)
+
+# The OpenCL backend: built when an OpenCL ICD loader and headers are found
+# (and the OpenCL code generator is part of the build).
+find_package(OpenCL QUIET)
+if(OpenCL_FOUND AND TARGET LuisaCodegenOpenCL)
+  add_library(LuisaBackendOpenCL
+    backends/opencl/opencl_compiler.cpp
+    backends/opencl/opencl_device.cpp
+  )
+  target_link_libraries(LuisaBackendOpenCL
+    PUBLIC LuisaRuntimeCore OpenCL::OpenCL
+    PRIVATE LuisaCodegenOpenCL LuisaPasses LuisaIR luisa_compile_options)
+  target_compile_definitions(LuisaRuntime PRIVATE LUISA_BACKEND_OPENCL)
+  target_link_libraries(LuisaRuntime PUBLIC LuisaBackendOpenCL)
+  message(STATUS "OpenCL backend: on (OpenCL ${OpenCL_VERSION_STRING})")
+else()
+  message(STATUS "OpenCL backend: off (no OpenCL found or no LuisaCodegenOpenCL)")
+endif()

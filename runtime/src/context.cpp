@@ -19,6 +19,11 @@ namespace cpu {
 std::shared_ptr<DeviceInterface> create_device(const Context &context);
 } // namespace cpu
 #endif
+#ifdef LUISA_BACKEND_OPENCL
+namespace opencl {
+std::shared_ptr<DeviceInterface> create_device(const Context &context);
+} // namespace opencl
+#endif
 
 namespace {
 
@@ -30,6 +35,9 @@ struct Backend {
 constexpr Backend backends[] = {
 #ifdef LUISA_BACKEND_CPU
     {"cpu", &cpu::create_device},
+#endif
+#ifdef LUISA_BACKEND_OPENCL
+    {"opencl", &opencl::create_device},
 #endif
 };
 

@@ -47,9 +47,19 @@ int main(int argc, char **argv) {
     std::cout << "SKIPPED: " << conformance::skip_reason << std::endl;
   } else {
     luisa::compute::Context context{argv[0]};
-    conformance::the_device.emplace(context.create_device(backend));
-    conformance::the_stream.emplace(conformance::the_device->create_stream());
-    std::cout << "conformance suite on backend '" << backend << "'" << std::endl;
+    try {
+      conformance::the_device.emplace(context.create_device(backend));
+      conformance::the_stream.emplace(conformance::the_device->create_stream());
+      std::cout << "conformance suite on backend '" << backend << "'" << std::endl;
+    } catch (const luisa::compute::RuntimeError &e) {
+      // Built in, but this machine has no device for it (no OpenCL ICD, …).
+      conformance::the_stream.reset();
+      conformance::the_device.reset();
+      conformance::skip_reason = "backend '" + backend +
+                                 "' has no usable device on this machine (" +
+                                 e.what() + "); its conformance tests are skipped";
+      std::cout << "SKIPPED: " << conformance::skip_reason << std::endl;
+    }
   }
   int result = RUN_ALL_TESTS();
   conformance::the_stream.reset();

@@ -16,3 +16,17 @@ add_executable(luisa-runtime-unittests RuntimeTest.cpp)
 target_link_libraries(luisa-runtime-unittests PRIVATE
   LuisaDSL LuisaRuntime luisa_compile_options GTest::gtest_main)
 gtest_discover_tests(luisa-runtime-unittests PROPERTIES LABELS unit)
+
+# The OpenCL backend, when the build has it (skipped at run time when the
+# machine has no OpenCL device).
+if(TARGET LuisaBackendOpenCL)
+  add_executable(luisa-opencl-unittests OpenCLRuntimeTest.cpp)
+  target_include_directories(luisa-opencl-unittests PRIVATE
+    ${PROJECT_SOURCE_DIR}/runtime/backends/opencl)
+  target_link_libraries(luisa-opencl-unittests PRIVATE
+    LuisaDSL LuisaRuntime LuisaBackendOpenCL luisa_compile_options GTest::gtest_main)
+  gtest_discover_tests(luisa-opencl-unittests PROPERTIES
+    LABELS unit
+    SKIP_REGULAR_EXPRESSION "SKIPPED: backend opencl"
+    ENVIRONMENT "POCL_CACHE_DIR=${CMAKE_BINARY_DIR}/pocl-cache")
+endif()

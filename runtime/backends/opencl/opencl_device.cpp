@@ -1,0 +1,959 @@
+//===- opencl_device.cpp - devices, resources, streams and dispatches -----===//
+
+#include "opencl_device.h"
+
+#include "luisa/runtime/error.h"
+
+#include <algorithm>
+#include <cctype>
+#include <cstdlib>
+#include <cstring>
+#include <utility>
+
+namespace luisa::compute::opencl {
+
+//===----------------------------------------------------------------------===//
+// Errors
+//===----------------------------------------------------------------------===//
+
+std::string error_name(cl_int code) {
+  switch (code) {
+  case 0: return "CL_SUCCESS";
+  case -1: return "CL_DEVICE_NOT_FOUND";
+  case -2: return "CL_DEVICE_NOT_AVAILABLE";
+  case -3: return "CL_COMPILER_NOT_AVAILABLE";
+  case -4: return "CL_MEM_OBJECT_ALLOCATION_FAILURE";
+  case -5: return "CL_OUT_OF_RESOURCES";
+  case -6: return "CL_OUT_OF_HOST_MEMORY";
+  case -7: return "CL_PROFILING_INFO_NOT_AVAILABLE";
+  case -8: return "CL_MEM_COPY_OVERLAP";
+  case -9: return "CL_IMAGE_FORMAT_MISMATCH";
+  case -10: return "CL_IMAGE_FORMAT_NOT_SUPPORTED";
+  case -11: return "CL_BUILD_PROGRAM_FAILURE";
+  case -12: return "CL_MAP_FAILURE";
+  case -13: return "CL_MISALIGNED_SUB_BUFFER_OFFSET";
+  case -14: return "CL_EXEC_STATUS_ERROR_FOR_EVENTS_IN_WAIT_LIST";
+  case -15: return "CL_COMPILE_PROGRAM_FAILURE";
+  case -16: return "CL_LINKER_NOT_AVAILABLE";
+  case -17: return "CL_LINK_PROGRAM_FAILURE";
+  case -18: return "CL_DEVICE_PARTITION_FAILED";
+  case -19: return "CL_KERNEL_ARG_INFO_NOT_AVAILABLE";
+  case -30: return "CL_INVALID_VALUE";
+  case -31: return "CL_INVALID_DEVICE_TYPE";
+  case -32: return "CL_INVALID_PLATFORM";
+  case -33: return "CL_INVALID_DEVICE";
+  case -34: return "CL_INVALID_CONTEXT";
+  case -35: return "CL_INVALID_QUEUE_PROPERTIES";
+  case -36: return "CL_INVALID_COMMAND_QUEUE";
+  case -37: return "CL_INVALID_HOST_PTR";
+  case -38: return "CL_INVALID_MEM_OBJECT";
+  case -39: return "CL_INVALID_IMAGE_FORMAT_DESCRIPTOR";
+  case -40: return "CL_INVALID_IMAGE_SIZE";
+  case -41: return "CL_INVALID_SAMPLER";
+  case -42: return "CL_INVALID_BINARY";
+  case -43: return "CL_INVALID_BUILD_OPTIONS";
+  case -44: return "CL_INVALID_PROGRAM";
+  case -45: return "CL_INVALID_PROGRAM_EXECUTABLE";
+  case -46: return "CL_INVALID_KERNEL_NAME";
+  case -47: return "CL_INVALID_KERNEL_DEFINITION";
+  case -48: return "CL_INVALID_KERNEL";
+  case -49: return "CL_INVALID_ARG_INDEX";
+  case -50: return "CL_INVALID_ARG_VALUE";
+  case -51: return "CL_INVALID_ARG_SIZE";
+  case -52: return "CL_INVALID_KERNEL_ARGS";
+  case -53: return "CL_INVALID_WORK_DIMENSION";
+  case -54: return "CL_INVALID_WORK_GROUP_SIZE";
+  case -55: return "CL_INVALID_WORK_ITEM_SIZE";
+  case -56: return "CL_INVALID_GLOBAL_OFFSET";
+  case -57: return "CL_INVALID_EVENT_WAIT_LIST";
+  case -58: return "CL_INVALID_EVENT";
+  case -59: return "CL_INVALID_OPERATION";
+  case -60: return "CL_INVALID_GL_OBJECT";
+  case -61: return "CL_INVALID_BUFFER_SIZE";
+  case -62: return "CL_INVALID_MIP_LEVEL";
+  case -63: return "CL_INVALID_GLOBAL_WORK_SIZE";
+  case -64: return "CL_INVALID_PROPERTY";
+  case -65: return "CL_INVALID_IMAGE_DESCRIPTOR";
+  case -66: return "CL_INVALID_COMPILER_OPTIONS";
+  case -67: return "CL_INVALID_LINKER_OPTIONS";
+  case -68: return "CL_INVALID_DEVICE_PARTITION_COUNT";
+  case -69: return "CL_INVALID_PIPE_SIZE";
+  case -70: return "CL_INVALID_DEVICE_QUEUE";
+  case -71: return "CL_INVALID_SPEC_ID";
+  case -72: return "CL_MAX_SIZE_RESTRICTION_EXCEEDED";
+  case -1001: return "CL_PLATFORM_NOT_FOUND_KHR";
+  case -1121: return "CL_CONTEXT_TERMINATED_KHR";
+  default: return "OpenCL error " + std::to_string(code);
+  }
+}
+
+void check(cl_int code, const char *call, const std::string &what) {
+  if (code == CL_SUCCESS)
+    return;
+  std::string message = what.empty() ? "" : what + ": ";
+  message += std::string(call) + " failed with " + error_name(code) + " (" +
+             std::to_string(code) + ")";
+  throw RuntimeError(message);
+}
+
+namespace {
+
+std::string trimmed(std::string s) {
+  while (!s.empty() && (s.back() == '\0' || std::isspace((unsigned char)s.back())))
+    s.pop_back();
+  size_t start = 0;
+  while (start < s.size() && std::isspace((unsigned char)s[start]))
+    ++start;
+  return s.substr(start);
+}
+
+std::string platform_string(cl_platform_id platform, cl_platform_info param) {
+  size_t size = 0;
+  if (clGetPlatformInfo(platform, param, 0, nullptr, &size) != CL_SUCCESS)
+    return "?";
+  std::string value(size, '\0');
+  clGetPlatformInfo(platform, param, size, value.data(), nullptr);
+  return trimmed(value);
+}
+
+std::string device_string(cl_device_id device, cl_device_info param) {
+  size_t size = 0;
+  if (clGetDeviceInfo(device, param, 0, nullptr, &size) != CL_SUCCESS)
+    return "?";
+  std::string value(size, '\0');
+  clGetDeviceInfo(device, param, size, value.data(), nullptr);
+  return trimmed(value);
+}
+
+template <typename T>
+T device_value(cl_device_id device, cl_device_info param) {
+  T value{};
+  clGetDeviceInfo(device, param, sizeof(T), &value, nullptr);
+  return value;
+}
+
+std::string lowercase(std::string s) {
+  for (char &c : s)
+    c = char(std::tolower((unsigned char)c));
+  return s;
+}
+
+std::string device_list(const std::vector<DeviceEntry> &devices) {
+  std::string list;
+  for (size_t i = 0; i < devices.size(); ++i)
+    list += "\n  #" + std::to_string(i) + ": " + devices[i].name +
+            ((devices[i].type & CL_DEVICE_TYPE_GPU) ? " (GPU)" : "");
+  return list;
+}
+
+std::string range_text(size_t offset, size_t size) {
+  return "[" + std::to_string(offset) + ", " + std::to_string(offset + size) +
+         ")";
+}
+
+const char *kind_name(OclArgument::Kind kind) {
+  switch (kind) {
+  case OclArgument::Kind::Value:
+    return "a value";
+  case OclArgument::Kind::Buffer:
+    return "a buffer";
+  case OclArgument::Kind::Image:
+    return "an image";
+  case OclArgument::Kind::Volume:
+    return "a volume";
+  }
+  return "an argument";
+}
+
+bool storage_matches(PixelStorage storage, unsigned pixel_kind) {
+  bool float_only = storage >= PixelStorage::HALF1;
+  bool int_only = storage >= PixelStorage::INT1 && storage <= PixelStorage::INT4;
+  return pixel_kind == 0 ? !int_only : !float_only;
+}
+
+std::string size_text(std::array<uint32_t, 3> size) {
+  return "(" + std::to_string(size[0]) + ", " + std::to_string(size[1]) + ", " +
+         std::to_string(size[2]) + ")";
+}
+
+} // namespace
+
+void configure_pocl_cache() {
+  const char *pocl = std::getenv("POCL_CACHE_DIR");
+  if (pocl && *pocl)
+    return;
+  const char *luisa = std::getenv("LUISA_CACHE_DIR");
+  if (luisa && *luisa)
+    setenv("POCL_CACHE_DIR", (std::string(luisa) + "/pocl").c_str(), 1);
+}
+
+//===----------------------------------------------------------------------===//
+// Device selection
+//===----------------------------------------------------------------------===//
+
+std::vector<DeviceEntry> enumerate_devices() {
+  std::vector<DeviceEntry> entries;
+  cl_uint platform_count = 0;
+  cl_int status = clGetPlatformIDs(0, nullptr, &platform_count);
+  if (status == -1001 /* CL_PLATFORM_NOT_FOUND_KHR */ || platform_count == 0)
+    return entries;
+  check(status, "clGetPlatformIDs", "enumerating OpenCL platforms");
+  std::vector<cl_platform_id> platforms(platform_count);
+  check(clGetPlatformIDs(platform_count, platforms.data(), nullptr),
+        "clGetPlatformIDs", "enumerating OpenCL platforms");
+  for (cl_platform_id platform : platforms) {
+    cl_uint device_count = 0;
+    if (clGetDeviceIDs(platform, CL_DEVICE_TYPE_ALL, 0, nullptr,
+                       &device_count) != CL_SUCCESS ||
+        device_count == 0)
+      continue;
+    std::vector<cl_device_id> devices(device_count);
+    if (clGetDeviceIDs(platform, CL_DEVICE_TYPE_ALL, device_count,
+                       devices.data(), nullptr) != CL_SUCCESS)
+      continue;
+    std::string platform_name = platform_string(platform, CL_PLATFORM_NAME);
+    for (cl_device_id device : devices)
+      entries.push_back({platform, device,
+                         device_value<cl_device_type>(device, CL_DEVICE_TYPE),
+                         platform_name + " / " +
+                             device_string(device, CL_DEVICE_NAME)});
+  }
+  return entries;
+}
+
+DeviceEntry select_device(const std::vector<DeviceEntry> &devices,
+                          const char *request) {
+  if (devices.empty())
+    throw RuntimeError("no OpenCL device found: no OpenCL platform reports a "
+                       "device (is an ICD installed in /etc/OpenCL/vendors?)");
+  std::string wanted = request ? trimmed(request) : "";
+  if (wanted.empty()) {
+    for (const DeviceEntry &entry : devices)
+      if (entry.type & CL_DEVICE_TYPE_GPU)
+        return entry;
+    return devices.front();
+  }
+  bool is_index = std::all_of(wanted.begin(), wanted.end(), [](char c) {
+    return std::isdigit((unsigned char)c);
+  });
+  if (is_index) {
+    size_t index = wanted.size() > 9 ? SIZE_MAX : std::stoul(wanted);
+    if (index < devices.size())
+      return devices[index];
+    throw RuntimeError("LUISA_OPENCL_DEVICE=" + wanted +
+                       " is not a device index: there are " +
+                       std::to_string(devices.size()) +
+                       " OpenCL devices:" + device_list(devices));
+  }
+  std::string needle = lowercase(wanted);
+  for (const DeviceEntry &entry : devices)
+    if (lowercase(entry.name).find(needle) != std::string::npos)
+      return entry;
+  throw RuntimeError("LUISA_OPENCL_DEVICE='" + wanted +
+                     "' matches no OpenCL device (give an index or a part of "
+                     "\"platform / device\"); the devices are:" +
+                     device_list(devices));
+}
+
+//===----------------------------------------------------------------------===//
+// Resources
+//===----------------------------------------------------------------------===//
+
+OclBuffer::~OclBuffer() {
+  if (memory)
+    clReleaseMemObject(memory);
+}
+
+size_t OclTexture::size_bytes() const noexcept {
+  return size_t(size[0]) * size[1] * size[2] * pixel_storage_size(storage);
+}
+
+OclTexture::~OclTexture() {
+  if (memory)
+    clReleaseMemObject(memory);
+}
+
+OclShader::~OclShader() {
+  if (kernel)
+    clReleaseKernel(kernel);
+  if (program)
+    clReleaseProgram(program);
+}
+
+//===----------------------------------------------------------------------===//
+// Streams
+//===----------------------------------------------------------------------===//
+
+OclStream::OclStream(cl_context context, cl_device_id device)
+    : _context{context} {
+  cl_int status = CL_SUCCESS;
+  _command_queue = clCreateCommandQueue(context, device, 0, &status);
+  check(status, "clCreateCommandQueue", "creating a stream");
+  _worker = std::thread{[this] { run(); }};
+}
+
+OclStream::~OclStream() {
+  {
+    std::unique_lock lock{_mutex};
+    _idle.wait(lock, [this] { return _lists.empty() && _running == 0; });
+    _stop = true;
+  }
+  _work.notify_all();
+  _worker.join();
+  clFinish(_command_queue);
+  if (_gate)
+    clReleaseEvent(_gate);
+  clReleaseCommandQueue(_command_queue);
+}
+
+void OclStream::submit(std::vector<Enqueue> commands,
+                       std::vector<std::function<void()>> callbacks) {
+  Completion completion;
+  std::exception_ptr failure;
+  {
+    std::lock_guard submit_lock{_submit_mutex};
+    for (Enqueue &command : commands) {
+      for (auto &resource : command.keep_alive)
+        completion.keep_alive.push_back(std::move(resource));
+      cl_event event = nullptr;
+      try {
+        event = command.run(_command_queue, _gate ? &_gate : nullptr);
+      } catch (...) {
+        failure = std::current_exception();
+        break;
+      }
+      // The in-order queue orders everything after this command.
+      if (_gate) {
+        clReleaseEvent(_gate);
+        _gate = nullptr;
+      }
+      completion.events.emplace_back(std::move(command.what), event);
+    }
+    if (!failure && !callbacks.empty()) {
+      // Commands submitted later wait until these callbacks have run.
+      cl_int status = CL_SUCCESS;
+      cl_event gate = clCreateUserEvent(_context, &status);
+      if (status == CL_SUCCESS) {
+        completion.callbacks = std::move(callbacks);
+        completion.gate = gate;
+        clRetainEvent(gate);
+        if (_gate)
+          clReleaseEvent(_gate);
+        _gate = gate;
+      } else {
+        failure = std::make_exception_ptr(RuntimeError(
+            "stream: clCreateUserEvent failed with " + error_name(status)));
+      }
+    }
+    clFlush(_command_queue);
+    if (!completion.events.empty() || !completion.callbacks.empty() ||
+        !completion.keep_alive.empty()) {
+      std::lock_guard lock{_mutex};
+      _lists.push_back(std::move(completion));
+    }
+  }
+  _work.notify_one();
+  if (failure)
+    std::rethrow_exception(failure);
+}
+
+void OclStream::synchronize() {
+  std::unique_lock lock{_mutex};
+  _idle.wait(lock, [this] { return _lists.empty() && _running == 0; });
+  if (_error)
+    std::rethrow_exception(std::exchange(_error, nullptr));
+}
+
+void OclStream::complete(Completion &completion) {
+  std::exception_ptr error;
+  for (auto &[what, event] : completion.events) {
+    cl_int status = CL_SUCCESS;
+    clWaitForEvents(1, &event);
+    cl_int info = clGetEventInfo(event, CL_EVENT_COMMAND_EXECUTION_STATUS,
+                                 sizeof(status), &status, nullptr);
+    if (info != CL_SUCCESS)
+      status = info;
+    if (status < 0 && !error)
+      error = std::make_exception_ptr(RuntimeError(
+          what + " failed on the device with " + error_name(status) + " (" +
+          std::to_string(status) + ")"));
+    clReleaseEvent(event);
+  }
+  completion.events.clear();
+  completion.keep_alive.clear();
+  for (auto &callback : completion.callbacks) {
+    try {
+      callback();
+    } catch (...) {
+      if (!error)
+        error = std::current_exception();
+    }
+  }
+  completion.callbacks.clear();
+  if (completion.gate) {
+    clSetUserEventStatus(completion.gate, CL_COMPLETE);
+    clReleaseEvent(completion.gate);
+    completion.gate = nullptr;
+  }
+  if (error) {
+    std::lock_guard lock{_mutex};
+    if (!_error)
+      _error = error;
+  }
+}
+
+void OclStream::run() {
+  for (;;) {
+    Completion completion;
+    {
+      std::unique_lock lock{_mutex};
+      _work.wait(lock, [this] { return _stop || !_lists.empty(); });
+      if (_lists.empty())
+        return;
+      completion = std::move(_lists.front());
+      _lists.pop_front();
+      ++_running;
+    }
+    complete(completion);
+    {
+      std::lock_guard lock{_mutex};
+      --_running;
+    }
+    _idle.notify_all();
+  }
+}
+
+//===----------------------------------------------------------------------===//
+// Device
+//===----------------------------------------------------------------------===//
+
+OclDevice::OclDevice(const DeviceEntry &entry)
+    : _name{entry.name}, _platform{entry.platform}, _device{entry.device} {
+  if (!device_value<cl_bool>(_device, CL_DEVICE_AVAILABLE))
+    throw RuntimeError("the OpenCL device " + _name + " is not available");
+  if (!device_value<cl_bool>(_device, CL_DEVICE_COMPILER_AVAILABLE))
+    throw RuntimeError("the OpenCL device " + _name +
+                       " has no compiler (clBuildProgram)");
+  cl_context_properties properties[] = {
+      CL_CONTEXT_PLATFORM, reinterpret_cast<cl_context_properties>(_platform),
+      0};
+  cl_int status = CL_SUCCESS;
+  _context = clCreateContext(properties, 1, &_device, nullptr, nullptr, &status);
+  check(status, "clCreateContext", "opening the OpenCL device " + _name);
+  _fill_queue = clCreateCommandQueue(_context, _device, 0, &status);
+  if (status != CL_SUCCESS) {
+    clReleaseContext(_context);
+    check(status, "clCreateCommandQueue", "opening the OpenCL device " + _name);
+  }
+  _max_work_group_size =
+      device_value<size_t>(_device, CL_DEVICE_MAX_WORK_GROUP_SIZE);
+  _local_memory_size = device_value<cl_ulong>(_device, CL_DEVICE_LOCAL_MEM_SIZE);
+  cl_uint dimensions =
+      device_value<cl_uint>(_device, CL_DEVICE_MAX_WORK_ITEM_DIMENSIONS);
+  std::vector<size_t> sizes(std::max<cl_uint>(dimensions, 3), 1);
+  clGetDeviceInfo(_device, CL_DEVICE_MAX_WORK_ITEM_SIZES,
+                  sizeof(size_t) * dimensions, sizes.data(), nullptr);
+  for (int d = 0; d < 3; ++d)
+    _max_work_item_sizes[d] = d < int(dimensions) ? sizes[d] : 1;
+}
+
+OclDevice::~OclDevice() noexcept {
+  // Streams first (they drain their queues), then what they may have used.
+  Table<OclStream> streams;
+  Table<OclShader> shaders;
+  Table<OclBuffer> buffers;
+  Table<OclTexture> textures;
+  {
+    std::unique_lock lock{_mutex};
+    streams.swap(_streams);
+    shaders.swap(_shaders);
+    buffers.swap(_buffers);
+    textures.swap(_textures);
+  }
+  streams.clear();
+  shaders.clear();
+  buffers.clear();
+  textures.clear();
+  for (auto &[key, program] : _program_cache)
+    clReleaseProgram(program);
+  _program_cache.clear();
+  if (_fill_queue)
+    clReleaseCommandQueue(_fill_queue);
+  if (_context)
+    clReleaseContext(_context);
+}
+
+template <typename T>
+std::shared_ptr<T> OclDevice::lookup(const Table<T> &table,
+                                     uint64_t handle) const {
+  std::shared_lock lock{_mutex};
+  auto it = table.find(handle);
+  return it == table.end() ? nullptr : it->second;
+}
+
+cl_mem OclDevice::allocate(size_t bytes, const char *what) {
+  size_t allocated = std::max<size_t>(bytes, 16);
+  cl_int status = CL_SUCCESS;
+  cl_mem memory =
+      clCreateBuffer(_context, CL_MEM_READ_WRITE, allocated, nullptr, &status);
+  if (status != CL_SUCCESS)
+    check(status, "clCreateBuffer",
+          std::string("allocating ") + what + " of " + std::to_string(bytes) +
+              " bytes on " + _name);
+  // Zeroed, as on the other backends.
+  std::lock_guard lock{_fill_mutex};
+  const cl_uchar zero = 0;
+  status = clEnqueueFillBuffer(_fill_queue, memory, &zero, 1, 0, allocated, 0,
+                               nullptr, nullptr);
+  if (status == CL_SUCCESS)
+    status = clFinish(_fill_queue);
+  if (status != CL_SUCCESS) {
+    clReleaseMemObject(memory);
+    check(status, "clEnqueueFillBuffer",
+          std::string("zeroing ") + what + " of " + std::to_string(bytes) +
+              " bytes on " + _name);
+  }
+  return memory;
+}
+
+BufferCreationInfo OclDevice::create_buffer(size_t element_stride,
+                                            size_t element_count) {
+  if (element_stride != 0 && element_count > SIZE_MAX / element_stride)
+    throw RuntimeError("a buffer of " + std::to_string(element_count) +
+                       " elements of " + std::to_string(element_stride) +
+                       " bytes is too large");
+  auto buffer = std::make_shared<OclBuffer>();
+  buffer->size_bytes = element_stride * element_count;
+  buffer->element_stride = element_stride;
+  buffer->memory = allocate(buffer->size_bytes, "a buffer");
+  uint64_t handle = next_handle();
+  BufferCreationInfo info{handle, buffer->memory, element_stride,
+                          buffer->size_bytes};
+  std::unique_lock lock{_mutex};
+  _buffers.emplace(handle, std::move(buffer));
+  return info;
+}
+
+void OclDevice::destroy_buffer(uint64_t handle) noexcept {
+  std::shared_ptr<OclBuffer> buffer;
+  std::unique_lock lock{_mutex};
+  auto it = _buffers.find(handle);
+  if (it == _buffers.end())
+    return;
+  buffer = std::move(it->second);
+  _buffers.erase(it);
+  lock.unlock();
+}
+
+ResourceCreationInfo OclDevice::create_texture(PixelStorage storage,
+                                               uint32_t dimension,
+                                               uint32_t width, uint32_t height,
+                                               uint32_t depth) {
+  if (width == 0 || height == 0 || depth == 0)
+    throw RuntimeError("cannot create an image or volume of size " +
+                       std::to_string(width) + " x " + std::to_string(height) +
+                       " x " + std::to_string(depth));
+  auto texture = std::make_shared<OclTexture>();
+  texture->storage = storage;
+  texture->dimension = dimension;
+  texture->size[0] = width;
+  texture->size[1] = height;
+  texture->size[2] = depth;
+  texture->memory =
+      allocate(texture->size_bytes(), dimension == 2 ? "an image" : "a volume");
+  uint64_t handle = next_handle();
+  ResourceCreationInfo info{handle, texture->memory};
+  std::unique_lock lock{_mutex};
+  _textures.emplace(handle, std::move(texture));
+  return info;
+}
+
+void OclDevice::destroy_texture(uint64_t handle) noexcept {
+  std::shared_ptr<OclTexture> texture;
+  std::unique_lock lock{_mutex};
+  auto it = _textures.find(handle);
+  if (it == _textures.end())
+    return;
+  texture = std::move(it->second);
+  _textures.erase(it);
+  lock.unlock();
+}
+
+ResourceCreationInfo OclDevice::create_stream() {
+  auto stream = std::make_shared<OclStream>(_context, _device);
+  uint64_t handle = next_handle();
+  std::unique_lock lock{_mutex};
+  _streams.emplace(handle, std::move(stream));
+  return {handle, nullptr};
+}
+
+void OclDevice::destroy_stream(uint64_t handle) noexcept {
+  std::shared_ptr<OclStream> stream;
+  {
+    std::unique_lock lock{_mutex};
+    auto it = _streams.find(handle);
+    if (it == _streams.end())
+      return;
+    stream = std::move(it->second);
+    _streams.erase(it);
+  }
+  // Drained and joined here, outside the lock.
+  stream.reset();
+}
+
+void OclDevice::destroy_shader(uint64_t handle) noexcept {
+  std::shared_ptr<OclShader> shader;
+  std::unique_lock lock{_mutex};
+  auto it = _shaders.find(handle);
+  if (it == _shaders.end())
+    return;
+  shader = std::move(it->second);
+  _shaders.erase(it);
+  lock.unlock();
+}
+
+std::vector<ResourceUsage> OclDevice::shader_argument_usage(uint64_t handle) const {
+  std::shared_ptr<OclShader> shader = lookup(_shaders, handle);
+  return shader ? shader->usage : std::vector<ResourceUsage>{};
+}
+
+void OclDevice::dispatch(uint64_t stream_handle, CommandList &&list) {
+  std::shared_ptr<OclStream> stream = lookup(_streams, stream_handle);
+  if (!stream)
+    throw RuntimeError("dispatch to a stream that was destroyed");
+  // Every command is validated before anything of the list is enqueued.
+  std::vector<OclStream::Enqueue> commands;
+  commands.reserve(list.commands().size());
+  for (auto &command : list.commands())
+    commands.push_back(prepare(*command));
+  stream->submit(std::move(commands), std::move(list.callbacks()));
+}
+
+void OclDevice::synchronize_stream(uint64_t stream_handle) {
+  std::shared_ptr<OclStream> stream = lookup(_streams, stream_handle);
+  if (!stream)
+    throw RuntimeError("synchronizing a stream that was destroyed");
+  stream->synchronize();
+}
+
+namespace {
+
+/// An event-producing marker, for commands that move no bytes.
+cl_event enqueue_marker(cl_command_queue queue, const cl_event *wait,
+                        const std::string &what) {
+  cl_event event = nullptr;
+  check(clEnqueueMarkerWithWaitList(queue, wait ? 1 : 0, wait, &event),
+        "clEnqueueMarkerWithWaitList", what);
+  return event;
+}
+
+} // namespace
+
+OclStream::Enqueue OclDevice::prepare(Command &command) {
+  auto buffer_or_throw = [&](uint64_t handle, const char *what) {
+    std::shared_ptr<OclBuffer> buffer = lookup(_buffers, handle);
+    if (!buffer)
+      throw RuntimeError(std::string(what) +
+                         ": the buffer was destroyed or never created");
+    return buffer;
+  };
+  auto check_range = [](const OclBuffer &buffer, size_t offset, size_t size,
+                        const char *what) {
+    if (offset > buffer.size_bytes || size > buffer.size_bytes - offset)
+      throw RuntimeError(std::string(what) + " of bytes " +
+                         range_text(offset, size) + " exceeds the buffer's " +
+                         std::to_string(buffer.size_bytes) + " bytes");
+  };
+  auto texture_or_throw = [&](uint64_t handle, const char *what) {
+    std::shared_ptr<OclTexture> texture = lookup(_textures, handle);
+    if (!texture)
+      throw RuntimeError(std::string(what) +
+                         ": the image was destroyed or never created");
+    return texture;
+  };
+
+  switch (command.tag()) {
+  case Command::Tag::BUFFER_UPLOAD: {
+    auto &c = static_cast<BufferUploadCommand &>(command);
+    auto buffer = buffer_or_throw(c.handle(), "buffer upload");
+    check_range(*buffer, c.offset(), c.size(), "buffer upload");
+    if (c.size() && !c.data())
+      throw RuntimeError("buffer upload from a null host pointer");
+    std::string what = "buffer upload of bytes " + range_text(c.offset(), c.size());
+    cl_mem memory = buffer->memory;
+    return {what,
+            [memory, offset = c.offset(), size = c.size(), data = c.data(),
+             what](cl_command_queue queue, const cl_event *wait) {
+              if (size == 0)
+                return enqueue_marker(queue, wait, what);
+              cl_event event = nullptr;
+              check(clEnqueueWriteBuffer(queue, memory, CL_FALSE, offset, size,
+                                         data, wait ? 1 : 0, wait, &event),
+                    "clEnqueueWriteBuffer", what);
+              return event;
+            },
+            {buffer}};
+  }
+  case Command::Tag::BUFFER_DOWNLOAD: {
+    auto &c = static_cast<BufferDownloadCommand &>(command);
+    auto buffer = buffer_or_throw(c.handle(), "buffer download");
+    check_range(*buffer, c.offset(), c.size(), "buffer download");
+    if (c.size() && !c.data())
+      throw RuntimeError("buffer download to a null host pointer");
+    std::string what =
+        "buffer download of bytes " + range_text(c.offset(), c.size());
+    cl_mem memory = buffer->memory;
+    return {what,
+            [memory, offset = c.offset(), size = c.size(), data = c.data(),
+             what](cl_command_queue queue, const cl_event *wait) {
+              if (size == 0)
+                return enqueue_marker(queue, wait, what);
+              cl_event event = nullptr;
+              check(clEnqueueReadBuffer(queue, memory, CL_FALSE, offset, size,
+                                        data, wait ? 1 : 0, wait, &event),
+                    "clEnqueueReadBuffer", what);
+              return event;
+            },
+            {buffer}};
+  }
+  case Command::Tag::BUFFER_COPY: {
+    auto &c = static_cast<BufferCopyCommand &>(command);
+    auto src = buffer_or_throw(c.src_handle(), "buffer copy (source)");
+    auto dst = buffer_or_throw(c.dst_handle(), "buffer copy (destination)");
+    check_range(*src, c.src_offset(), c.size(), "buffer copy (source)");
+    check_range(*dst, c.dst_offset(), c.size(), "buffer copy (destination)");
+    std::string what = "buffer copy of " + std::to_string(c.size()) + " bytes";
+    size_t so = c.src_offset(), dso = c.dst_offset(), size = c.size();
+    bool overlap = src == dst && so < dso + size && dso < so + size;
+    // Overlapping ranges of one buffer go through a temporary (OpenCL
+    // rejects them with CL_MEM_COPY_OVERLAP); the other backends memmove.
+    cl_mem temporary = nullptr;
+    if (overlap && so != dso && size)
+      temporary = allocate(size, "a temporary copy buffer");
+    std::shared_ptr<void> temporary_owner(
+        temporary, [](void *m) { if (m) clReleaseMemObject(cl_mem(m)); });
+    return {what,
+            [s = src->memory, d = dst->memory, so, dso, size, temporary,
+             what](cl_command_queue queue, const cl_event *wait) {
+              if (size == 0 || (s == d && so == dso))
+                return enqueue_marker(queue, wait, what);
+              cl_event event = nullptr;
+              if (temporary) {
+                check(clEnqueueCopyBuffer(queue, s, temporary, so, 0, size,
+                                          wait ? 1 : 0, wait, nullptr),
+                      "clEnqueueCopyBuffer", what);
+                check(clEnqueueCopyBuffer(queue, temporary, d, 0, dso, size, 0,
+                                          nullptr, &event),
+                      "clEnqueueCopyBuffer", what);
+                return event;
+              }
+              check(clEnqueueCopyBuffer(queue, s, d, so, dso, size,
+                                        wait ? 1 : 0, wait, &event),
+                    "clEnqueueCopyBuffer", what);
+              return event;
+            },
+            {src, dst, temporary_owner}};
+  }
+  case Command::Tag::TEXTURE_UPLOAD: {
+    auto &c = static_cast<TextureUploadCommand &>(command);
+    auto texture = texture_or_throw(c.handle(), "image upload");
+    if (!c.data())
+      throw RuntimeError("image upload from a null host pointer");
+    std::string what = "image upload";
+    return {what,
+            [memory = texture->memory, size = texture->size_bytes(),
+             data = c.data(), what](cl_command_queue queue, const cl_event *wait) {
+              cl_event event = nullptr;
+              check(clEnqueueWriteBuffer(queue, memory, CL_FALSE, 0, size, data,
+                                         wait ? 1 : 0, wait, &event),
+                    "clEnqueueWriteBuffer", what);
+              return event;
+            },
+            {texture}};
+  }
+  case Command::Tag::TEXTURE_DOWNLOAD: {
+    auto &c = static_cast<TextureDownloadCommand &>(command);
+    auto texture = texture_or_throw(c.handle(), "image download");
+    if (!c.data())
+      throw RuntimeError("image download to a null host pointer");
+    std::string what = "image download";
+    return {what,
+            [memory = texture->memory, size = texture->size_bytes(),
+             data = c.data(), what](cl_command_queue queue, const cl_event *wait) {
+              cl_event event = nullptr;
+              check(clEnqueueReadBuffer(queue, memory, CL_FALSE, 0, size, data,
+                                        wait ? 1 : 0, wait, &event),
+                    "clEnqueueReadBuffer", what);
+              return event;
+            },
+            {texture}};
+  }
+  case Command::Tag::SHADER_DISPATCH:
+    return prepare_dispatch(static_cast<ShaderDispatchCommand &>(command));
+  }
+  throw RuntimeError("unknown command");
+}
+
+namespace {
+
+/// One clSetKernelArg call, with its bytes.
+struct KernelArgument {
+  cl_uint index;
+  std::vector<std::byte> bytes;
+};
+
+template <typename T>
+KernelArgument kernel_argument(unsigned index, const T &value) {
+  KernelArgument argument{index, std::vector<std::byte>(sizeof(T))};
+  std::memcpy(argument.bytes.data(), &value, sizeof(T));
+  return argument;
+}
+
+} // namespace
+
+OclStream::Enqueue OclDevice::prepare_dispatch(ShaderDispatchCommand &command) {
+  std::shared_ptr<OclShader> shader = lookup(_shaders, command.shader());
+  if (!shader)
+    throw RuntimeError("kernel @" + command.kernel_name() +
+                       ": the shader was destroyed");
+  const auto &arguments = command.arguments();
+  auto fail = [&](size_t index, const std::string &message) -> RuntimeError {
+    bool captured = index < arguments.size() && arguments[index].captured;
+    return RuntimeError("kernel " + shader->display_name + ": argument #" +
+                        std::to_string(index) +
+                        (captured ? " (a captured resource) " : " ") + message);
+  };
+  if (arguments.size() != shader->arguments.size())
+    throw RuntimeError("kernel " + shader->display_name + " takes " +
+                       std::to_string(shader->arguments.size()) +
+                       " arguments, the dispatch passes " +
+                       std::to_string(arguments.size()));
+
+  std::vector<KernelArgument> parameters;
+  std::vector<std::shared_ptr<void>> keep_alive{shader};
+  for (size_t i = 0; i < arguments.size(); ++i) {
+    const ShaderDispatchCommand::Argument &arg = arguments[i];
+    const OclArgument &expected = shader->arguments[i];
+    unsigned first = expected.first_parameter;
+    switch (expected.kind) {
+    case OclArgument::Kind::Value: {
+      if (arg.tag != ShaderDispatchCommand::Argument::Tag::UNIFORM)
+        throw fail(i, "must be a value");
+      if (arg.size != expected.size)
+        throw fail(i, "has " + std::to_string(arg.size) +
+                          " bytes, the kernel expects " +
+                          std::to_string(expected.size));
+      KernelArgument value{first, std::vector<std::byte>(arg.size)};
+      if (arg.size)
+        std::memcpy(value.bytes.data(), command.uniform_data() + arg.offset,
+                    arg.size);
+      parameters.push_back(std::move(value));
+      break;
+    }
+    case OclArgument::Kind::Buffer: {
+      if (arg.tag != ShaderDispatchCommand::Argument::Tag::BUFFER)
+        throw fail(i, "must be a buffer");
+      std::shared_ptr<OclBuffer> b = lookup(_buffers, arg.handle);
+      if (!b)
+        throw fail(i, "is a buffer that was destroyed");
+      if (arg.stride != expected.element_stride)
+        throw fail(i, "has elements of " + std::to_string(arg.stride) +
+                          " bytes, the kernel's have " +
+                          std::to_string(expected.element_stride));
+      if (arg.offset > b->size_bytes || arg.size > b->size_bytes - arg.offset)
+        throw fail(i, "views bytes " + range_text(arg.offset, arg.size) +
+                          " of a buffer of " + std::to_string(b->size_bytes));
+      if (arg.stride == 0 || arg.offset % arg.stride || arg.size % arg.stride)
+        throw fail(i, "views bytes " + range_text(arg.offset, arg.size) +
+                          ", not whole elements of " +
+                          std::to_string(arg.stride) + " bytes");
+      size_t offset = arg.offset / arg.stride, count = arg.size / arg.stride;
+      if (offset + count > UINT32_MAX)
+        throw fail(i, "views elements " + range_text(offset, count) +
+                          ", beyond the 2^32 elements OpenCL kernels index");
+      parameters.push_back(kernel_argument(first, b->memory));
+      parameters.push_back(kernel_argument(first + 1, cl_uint(offset)));
+      parameters.push_back(kernel_argument(first + 2, cl_uint(count)));
+      keep_alive.push_back(std::move(b));
+      break;
+    }
+    case OclArgument::Kind::Image:
+    case OclArgument::Kind::Volume: {
+      if (arg.tag != ShaderDispatchCommand::Argument::Tag::TEXTURE)
+        throw fail(i, std::string("must be ") + kind_name(expected.kind));
+      std::shared_ptr<OclTexture> t = lookup(_textures, arg.handle);
+      if (!t)
+        throw fail(i, "is an image that was destroyed");
+      uint32_t dimension = expected.kind == OclArgument::Kind::Image ? 2 : 3;
+      if (t->dimension != dimension)
+        throw fail(i, std::string("must be ") + kind_name(expected.kind));
+      if (!storage_matches(t->storage, expected.pixel_kind))
+        throw fail(i, "has a pixel storage the kernel's texel type cannot use");
+      cl_uint4 desc{};
+      desc.s[0] = t->size[0];
+      desc.s[1] = t->size[1];
+      desc.s[2] = t->size[2];
+      desc.s[3] = cl_uint(t->storage);
+      parameters.push_back(kernel_argument(first, t->memory));
+      parameters.push_back(kernel_argument(first + 1, desc));
+      keep_alive.push_back(std::move(t));
+      break;
+    }
+    }
+  }
+
+  std::array<uint32_t, 3> size = command.dispatch_size();
+  std::array<uint32_t, 3> block = shader->block_size;
+  if (size[0] == 0 || size[1] == 0 || size[2] == 0)
+    throw RuntimeError("kernel " + shader->display_name + ": dispatch size " +
+                       size_text(size) + " has no threads");
+  std::array<size_t, 3> global{}, local{};
+  bool whole_blocks = true;
+  for (int d = 0; d < 3; ++d) {
+    local[d] = block[d];
+    global[d] = (size_t(size[d]) + block[d] - 1) / block[d] * block[d];
+    whole_blocks = whole_blocks && size[d] % block[d] == 0;
+  }
+  if (shader->uses_barrier && !whole_blocks)
+    throw RuntimeError(
+        "kernel " + shader->display_name + ": dispatch size " +
+        size_text(size) + " is not a multiple of the block size " +
+        size_text(block) +
+        "; a kernel with barriers must be dispatched over whole blocks on the "
+        "opencl backend (OpenCL 1.2 has no non-uniform work-groups)");
+  cl_uint4 dispatch_size{};
+  for (int d = 0; d < 3; ++d)
+    dispatch_size.s[d] = size[d];
+  parameters.push_back(
+      kernel_argument(shader->dispatch_size_parameter, dispatch_size));
+
+  std::string what = "kernel " + shader->display_name + " dispatched over " +
+                     size_text(size);
+  OclShader *raw = shader.get();
+  return {what,
+          [raw, parameters = std::move(parameters), global, local,
+           what](cl_command_queue queue, const cl_event *wait) {
+            std::lock_guard lock{raw->mutex};
+            for (const KernelArgument &p : parameters)
+              check(clSetKernelArg(raw->kernel, p.index, p.bytes.size(),
+                                   p.bytes.data()),
+                    "clSetKernelArg", what + ": parameter #" +
+                                          std::to_string(p.index));
+            cl_event event = nullptr;
+            check(clEnqueueNDRangeKernel(queue, raw->kernel, 3, nullptr,
+                                         global.data(), local.data(),
+                                         wait ? 1 : 0, wait, &event),
+                  "clEnqueueNDRangeKernel", what);
+            return event;
+          },
+          std::move(keep_alive)};
+}
+
+std::shared_ptr<DeviceInterface> create_device(const Context &) {
+  configure_pocl_cache();
+  std::vector<DeviceEntry> devices = enumerate_devices();
+  DeviceEntry entry = select_device(devices, std::getenv("LUISA_OPENCL_DEVICE"));
+  return std::make_shared<OclDevice>(entry);
+}
+
+} // namespace luisa::compute::opencl

@@ -1,0 +1,261 @@
+//===- opencl_device.h - the OpenCL backend ---------------------*- C++ -*-===//
+//
+// Kernels are printed as OpenCL C 1.2 by codegen/opencl and built by the
+// platform's compiler (clBuildProgram); built programs are cached in memory.
+// Buffers are cl_mem buffers; images and volumes are cl_mem buffers of
+// tightly packed texels that kernels address themselves (the codegen's ABI,
+// luisa/codegen/opencl/OpenCLCodegen.h). Each stream is an in-order command
+// queue plus a worker thread that waits for each command list to complete,
+// then releases what the list used and runs its host callbacks. Resources
+// are reference-counted, so a command that was accepted keeps what it uses
+// alive until it has completed. See docs/runtime.md, "OpenCL backend".
+//
+// No MLIR header here: only opencl_compiler.cpp sees the IR and the codegen.
+//
+//===----------------------------------------------------------------------===//
+
+#pragma once
+
+#ifndef CL_TARGET_OPENCL_VERSION
+#define CL_TARGET_OPENCL_VERSION 120
+#endif
+#include <CL/cl.h>
+
+#include "luisa/runtime/rhi/device_interface.h"
+
+#include <array>
+#include <atomic>
+#include <condition_variable>
+#include <deque>
+#include <exception>
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <shared_mutex>
+#include <string>
+#include <thread>
+#include <unordered_map>
+#include <vector>
+
+namespace luisa::compute {
+class Context;
+} // namespace luisa::compute
+
+namespace luisa::compute::opencl {
+
+/// The name of an OpenCL error code ("CL_OUT_OF_RESOURCES").
+[[nodiscard]] std::string error_name(cl_int code);
+
+/// Throws a RuntimeError "<what>: <call> failed with <CODE> (<n>)" unless
+/// `code` is CL_SUCCESS.
+void check(cl_int code, const char *call, const std::string &what = {});
+
+/// The build log of a failed clBuildProgram, then, for each `file:line:col`
+/// the log references, the line(s) of `source` it stands for (through the
+/// `#line` directives of the source, when the file is a DSL file).
+[[nodiscard]] std::string describe_build_log(const std::string &log,
+                                             const std::string &source);
+
+/// PoCL caches compiled kernels under $POCL_CACHE_DIR, else ~/.cache/pocl.
+/// When POCL_CACHE_DIR is unset (or empty) and LUISA_CACHE_DIR is set, sets
+/// POCL_CACHE_DIR to $LUISA_CACHE_DIR/pocl. Called before the first OpenCL
+/// call of create_device (PoCL reads it once, when it initialises).
+void configure_pocl_cache();
+
+/// One OpenCL platform's device, as device selection lists it.
+struct DeviceEntry {
+  cl_platform_id platform = nullptr;
+  cl_device_id device = nullptr;
+  cl_device_type type = 0;
+  /// "platform name / device name"
+  std::string name;
+};
+
+/// Every device of every platform, platforms and devices in the order the
+/// ICD loader reports them.
+[[nodiscard]] std::vector<DeviceEntry> enumerate_devices();
+
+/// The device `LUISA_OPENCL_DEVICE` names (an index into
+/// enumerate_devices() or a case-insensitive substring of its name), else
+/// the first GPU, else the first device. Throws RuntimeError, listing the
+/// devices, when nothing matches.
+[[nodiscard]] DeviceEntry select_device(const std::vector<DeviceEntry> &devices,
+                                        const char *request);
+
+struct OclBuffer {
+  cl_mem memory = nullptr;
+  /// The size users see; a zero-size buffer still owns a small cl_mem.
+  size_t size_bytes = 0;
+  size_t element_stride = 0;
+  ~OclBuffer();
+};
+
+struct OclTexture {
+  cl_mem memory = nullptr;
+  PixelStorage storage = PixelStorage::BYTE4;
+  uint32_t dimension = 2;
+  uint32_t size[3] = {1, 1, 1};
+  [[nodiscard]] size_t size_bytes() const noexcept;
+  ~OclTexture();
+};
+
+/// What the backend needs of the codegen's KernelInfo (a copy, so that this
+/// header needs no MLIR).
+struct OclArgument {
+  enum class Kind { Value, Buffer, Image, Volume };
+  Kind kind = Kind::Value;
+  uint64_t size = 0;
+  uint64_t element_stride = 0;
+  unsigned pixel_kind = 0;
+  unsigned first_parameter = 0;
+};
+
+struct OclShader {
+  /// "@symbol (defined at file:line)", for error messages.
+  std::string display_name;
+  std::string entry_name;
+  std::array<uint32_t, 3> block_size{1, 1, 1};
+  bool uses_barrier = false;
+  std::vector<OclArgument> arguments;
+  /// How the kernel uses each argument (the IR's usage analysis).
+  std::vector<ResourceUsage> usage;
+  unsigned dispatch_size_parameter = 0;
+  cl_program program = nullptr;
+  cl_kernel kernel = nullptr;
+  /// clSetKernelArg + clEnqueueNDRangeKernel must not interleave across
+  /// threads on one cl_kernel.
+  std::mutex mutex;
+  ~OclShader();
+};
+
+/// A stream: an in-order command queue and a worker thread that completes
+/// each command list (waits for it, releases what it used, runs its
+/// callbacks) in order.
+class OclStream {
+public:
+  OclStream(cl_context context, cl_device_id device);
+  ~OclStream();
+
+  /// One command, ready to be enqueued: it enqueues itself on `queue`
+  /// after `wait` (null or one event) and returns its event.
+  struct Enqueue {
+    std::string what;
+    std::function<cl_event(cl_command_queue queue, const cl_event *wait)> run;
+    std::vector<std::shared_ptr<void>> keep_alive;
+  };
+
+  /// Enqueues the commands, then the callbacks after them; throws if an
+  /// OpenCL enqueue call fails (what was enqueued before still completes).
+  void submit(std::vector<Enqueue> commands,
+              std::vector<std::function<void()>> callbacks);
+  void synchronize();
+
+private:
+  /// What the worker completes: a list's events and callbacks.
+  struct Completion {
+    std::vector<std::pair<std::string, cl_event>> events;
+    std::vector<std::shared_ptr<void>> keep_alive;
+    std::vector<std::function<void()>> callbacks;
+    /// Set once the callbacks have run; the next list waits for it.
+    cl_event gate = nullptr;
+  };
+
+  void run();
+  void complete(Completion &completion);
+
+  cl_context _context;
+  cl_command_queue _command_queue = nullptr;
+  /// Serialises submissions, so that lists keep their order.
+  std::mutex _submit_mutex;
+  /// The user event the next submitted command waits for (the callbacks of
+  /// an earlier list), or null.
+  cl_event _gate = nullptr;
+
+  std::mutex _mutex;
+  std::condition_variable _work, _idle;
+  std::deque<Completion> _lists;
+  size_t _running = 0;
+  bool _stop = false;
+  std::exception_ptr _error;
+  std::thread _worker;
+};
+
+class OclDevice final : public DeviceInterface {
+public:
+  explicit OclDevice(const DeviceEntry &entry);
+  ~OclDevice() noexcept override;
+
+  std::string_view backend_name() const noexcept override { return "opencl"; }
+
+  BufferCreationInfo create_buffer(size_t element_stride,
+                                   size_t element_count) override;
+  void destroy_buffer(uint64_t handle) noexcept override;
+  ResourceCreationInfo create_texture(PixelStorage storage, uint32_t dimension,
+                                      uint32_t width, uint32_t height,
+                                      uint32_t depth) override;
+  void destroy_texture(uint64_t handle) noexcept override;
+  ResourceCreationInfo create_stream() override;
+  void destroy_stream(uint64_t handle) noexcept override;
+  void dispatch(uint64_t stream, CommandList &&list) override;
+  void synchronize_stream(uint64_t stream) override;
+  ResourceCreationInfo create_shader(const ShaderModule &module,
+                                     const ShaderOption &option) override;
+  void destroy_shader(uint64_t handle) noexcept override;
+  std::vector<ResourceUsage> shader_argument_usage(uint64_t handle) const override;
+
+  /// "platform name / device name"
+  [[nodiscard]] const std::string &device_name() const noexcept {
+    return _name;
+  }
+  /// The built program for (source, options), from the cache or built now;
+  /// the caller owns the returned reference. A build failure is a
+  /// RuntimeError naming `kernel_name`, with the build log and the lines of
+  /// `source` it references.
+  cl_program build_program(const std::string &source,
+                           const std::string &options,
+                           const std::string &kernel_name);
+  /// How many programs clBuildProgram built (not served from the cache).
+  [[nodiscard]] size_t programs_built() const noexcept {
+    return _programs_built.load();
+  }
+
+private:
+  template <typename T>
+  using Table = std::unordered_map<uint64_t, std::shared_ptr<T>>;
+
+  template <typename T>
+  std::shared_ptr<T> lookup(const Table<T> &table, uint64_t handle) const;
+  OclStream::Enqueue prepare(Command &command);
+  OclStream::Enqueue prepare_dispatch(ShaderDispatchCommand &command);
+  /// A zero-filled cl_mem of `bytes` bytes (at least 1).
+  cl_mem allocate(size_t bytes, const char *what);
+
+  uint64_t next_handle() noexcept { return _next_handle.fetch_add(1); }
+
+  std::string _name;
+  cl_platform_id _platform = nullptr;
+  cl_device_id _device = nullptr;
+  cl_context _context = nullptr;
+  /// For zero-filling new resources.
+  cl_command_queue _fill_queue = nullptr;
+  std::mutex _fill_mutex;
+  size_t _max_work_group_size = 0;
+  cl_ulong _local_memory_size = 0;
+  std::array<size_t, 3> _max_work_item_sizes{};
+
+  std::atomic<uint64_t> _next_handle{1};
+
+  std::mutex _cache_mutex;
+  /// (device name, options, source) -> built program (one reference held).
+  std::map<std::string, cl_program> _program_cache;
+  std::atomic<size_t> _programs_built{0};
+
+  mutable std::shared_mutex _mutex;
+  Table<OclBuffer> _buffers;
+  Table<OclTexture> _textures;
+  Table<OclStream> _streams;
+  Table<OclShader> _shaders;
+};
+
+} // namespace luisa::compute::opencl
