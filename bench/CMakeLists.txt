@@ -4,8 +4,12 @@ add_executable(luisa-bench-dsl dsl_recording.cpp)
 target_link_libraries(luisa-bench-dsl PRIVATE LuisaDSL luisa_compile_options benchmark::benchmark)
 
 find_package(TBB REQUIRED CONFIG)
-add_executable(luisa-bench-runtime-cpu runtime_cpu.cpp)
-target_link_libraries(luisa-bench-runtime-cpu PRIVATE
+add_executable(luisa-bench-runtime runtime_backends.cpp)
+target_link_libraries(luisa-bench-runtime PRIVATE
   LuisaDSL LuisaRuntime luisa_compile_options benchmark::benchmark TBB::tbb)
 # The C++ baselines are the "same loop in plain C++ at -O3".
-target_compile_options(luisa-bench-runtime-cpu PRIVATE -O3)
+target_compile_options(luisa-bench-runtime PRIVATE -O3)
+
+add_executable(luisa-bench-passes passes.cpp)
+target_link_libraries(luisa-bench-passes PRIVATE
+  LuisaDSL LuisaRuntime LuisaPasses LuisaIR luisa_compile_options)

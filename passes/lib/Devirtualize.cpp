@@ -93,6 +93,15 @@ ValueSet possibleValues(Value value, unsigned depth = 0) {
     s.lo = inner.lo;
     return s;
   }
+  // The DSL keeps values in variables: a variable that is only initialized
+  // and read holds its initializer.
+  if (auto load = dyn_cast<LoadOp>(def)) {
+    auto var = load.getRef().getDefiningOp<VarOp>();
+    if (var && var.getInit() &&
+        llvm::all_of(var->getUsers(), [](Operation *user) { return isa<LoadOp>(user); }))
+      return possibleValues(var.getInit(), depth + 1);
+    return all;
+  }
   if (auto select = dyn_cast<arith::SelectOp>(def)) {
     ValueSet a = possibleValues(select.getTrueValue(), depth + 1);
     ValueSet b = possibleValues(select.getFalseValue(), depth + 1);

@@ -1,5 +1,5 @@
-// CPU backend benchmarks (issue 4), each beside a baseline measured in the
-// same process:
+// Runtime benchmarks on one backend (LUISA_DEVICE, default cpu), each
+// beside a baseline measured in the same process:
 //   - cold compile of a mid-size kernel (recording, codegen, -O3, JIT);
 //   - dispatch overhead of an empty kernel, against a host callback on the
 //     same stream;
@@ -7,7 +7,8 @@
 //   - the LuisaRender paper's Mandelbrot (Listing 16) against the same loop
 //     in C++ compiled by this build's compiler at -O3, single-threaded and
 //     with oneTBB on every core.
-// Run through bench/run_runtime.sh, which writes bench/results/.
+// Run through bench/run_runtime.sh, which runs it once per backend and
+// writes bench/results/.
 
 #include <luisa/dsl/syntax.h>
 #include <luisa/runtime.h>
@@ -27,7 +28,7 @@ namespace {
 
 Device &device() {
   static Context context;
-  static Device d = context.create_device("cpu");
+  static Device d = context.create_device(); // LUISA_DEVICE, else cpu
   return d;
 }
 Stream &stream() {
