@@ -2,4 +2,5 @@ find_package(GTest REQUIRED)
 include(GoogleTest)
 add_executable(luisa-render-tests RenderTest.cpp)
 target_link_libraries(luisa-render-tests PRIVATE LuisaRender luisa_compile_options GTest::gtest_main)
-gtest_discover_tests(luisa-render-tests PROPERTIES LABELS render)
+gtest_discover_tests(luisa-render-tests PROPERTIES LABELS render
+  ENVIRONMENT "POCL_CACHE_DIR=${CMAKE_BINARY_DIR}/pocl-cache")

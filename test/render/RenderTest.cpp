@@ -19,6 +19,7 @@
 #include <array>
 #include <cmath>
 #include <filesystem>
+#include <memory>
 #include <numbers>
 
 using namespace luisa;
@@ -163,6 +164,67 @@ TEST(Render, NoNonFiniteSampleReachesTheFilm) {
                 mirror);
     }
   }
+}
+
+TEST(Render, BackendsAgreeStatistically) {
+  // Every other backend against the cpu: independent renders (different
+  // seeds) of the full path tracer, compared per pixel and channel by a
+  // two-sample z-test on the means, and by the spread of the variances.
+  RenderOptions options;
+  options.resolution = {40u, 40u};
+  options.spp = 64;
+  Stream cpu_stream = cpu().create_stream();
+  RenderResult reference = PathTracer{cpu(), cornell_box(), options}.render(cpu_stream);
+  int compared = 0;
+  for (const std::string &backend : Context::installed_backends()) {
+    if (backend == "cpu")
+      continue;
+    static Context context;
+    std::unique_ptr<Device> device;
+    try {
+      device = std::make_unique<Device>(context.create_device(backend));
+    } catch (const RuntimeError &e) {
+      std::printf("SKIPPED: backend %s: %s\n", backend.c_str(), e.what());
+      continue;
+    }
+    RenderOptions other = options;
+    other.seed = 7;
+    Stream stream = device->create_stream();
+    RenderResult result = PathTracer{*device, cornell_box(), other}.render(stream);
+    EXPECT_EQ(result.nonfinite_samples, 0u) << backend;
+    int outliers = 0, tested = 0;
+    double z_sum = 0.0, log_variance_ratio = 0.0;
+    int variance_pairs = 0;
+    for (size_t i = 0; i < result.mean.size(); ++i)
+      for (int c = 0; c < 3; ++c) {
+        double v1 = reference.variance[i][c], v2 = result.variance[i][c];
+        double se = std::sqrt((v1 + v2) / options.spp);
+        if (se == 0.0) {
+          EXPECT_EQ(reference.mean[i][c], result.mean[i][c]);
+          continue;
+        }
+        double z = (result.mean[i][c] - reference.mean[i][c]) / se;
+        z_sum += z;
+        ++tested;
+        if (std::abs(z) > 5.0)
+          ++outliers;
+        if (v1 > 0.0 && v2 > 0.0) {
+          log_variance_ratio += std::log(v2 / v1);
+          ++variance_pairs;
+        }
+      }
+    double aggregate = z_sum / std::sqrt(double(tested));
+    double mean_log_ratio = log_variance_ratio / variance_pairs;
+    std::printf("[ measured ] %s vs cpu: %d pixel channels, %d with |z| > 5, aggregate z "
+                "%.2f, mean log variance ratio %.3f\n",
+                backend.c_str(), tested, outliers, aggregate, mean_log_ratio);
+    EXPECT_LE(outliers, 1) << backend;
+    EXPECT_LT(std::abs(aggregate), 4.5) << backend;
+    EXPECT_LT(std::abs(mean_log_ratio), 0.1) << backend;
+    ++compared;
+  }
+  if (compared == 0)
+    GTEST_SKIP() << "SKIPPED: backend: no backend besides cpu to compare";
 }
 
 TEST(Render, BadOptionsAreErrors) {
