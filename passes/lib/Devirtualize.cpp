@@ -158,6 +158,7 @@ struct DevirtualizePass : luisa::ir::impl::DevirtualizeBase<DevirtualizePass> {
   uint64_t casesRemoved = 0, switchesCollapsed = 0, callsInlined = 0;
 
   void runOnOperation() override {
+    casesRemoved = switchesCollapsed = callsInlined = 0;
     ModuleOp module = getOperation();
     // Switches inside other switches' cases collapse first.
     SmallVector<SwitchOp> switches;
@@ -167,6 +168,11 @@ struct DevirtualizePass : luisa::ir::impl::DevirtualizeBase<DevirtualizePass> {
       process(s, unconditional);
     for (CallOp call : unconditional)
       inlineCall(call);
+    publishPassCounters(getArgument(),
+                        {{"cases-removed", "switch cases removed", casesRemoved},
+                         {"switches-collapsed", "switches replaced by one case",
+                          switchesCollapsed},
+                         {"calls-inlined", "calls inlined after collapsing", callsInlined}});
     if (report)
       mlir::emitRemark(module.getLoc()) << "luisa-devirtualize: " << casesRemoved
                           << " cases removed, " << switchesCollapsed

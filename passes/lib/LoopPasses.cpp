@@ -74,6 +74,7 @@ struct UnrollPass : luisa::ir::impl::UnrollBase<UnrollPass> {
   uint64_t fullyUnrolled = 0, partiallyUnrolled = 0;
 
   void runOnOperation() override {
+    fullyUnrolled = partiallyUnrolled = 0;
     // Innermost loops first, so that a budget sees what nested unrolling
     // made of a body.
     SmallVector<ForOp> loops;
@@ -95,6 +96,10 @@ struct UnrollPass : luisa::ir::impl::UnrollBase<UnrollPass> {
       if (f > 1 && (!trips || *trips >= f) && unrollByFactor(loop, f))
         ++partiallyUnrolled;
     }
+    publishPassCounters(getArgument(),
+                        {{"fully-unrolled", "loops unrolled completely", fullyUnrolled},
+                         {"partially-unrolled", "loops unrolled by a factor",
+                          partiallyUnrolled}});
     if (report)
       mlir::emitRemark(getOperation()->getLoc()) << "luisa-unroll: " << fullyUnrolled
                                    << " loops unrolled fully, " << partiallyUnrolled
@@ -188,6 +193,7 @@ struct LoopInvariantCodeMotionPass
   uint64_t hoisted = 0;
 
   void runOnOperation() override {
+    hoisted = 0;
     // Inner loops first: what leaves an inner loop may leave the outer one.
     SmallVector<Operation *> loops;
     getOperation()->walk<WalkOrder::PostOrder>([&](Operation *op) {
@@ -214,6 +220,8 @@ struct LoopInvariantCodeMotionPass
         }
       }
     }
+    publishPassCounters(getArgument(),
+                        {{"hoisted", "ops moved out of a loop (once per loop left)", hoisted}});
     if (report)
       mlir::emitRemark(getOperation()->getLoc()) << "luisa-licm: " << hoisted << " hoisting moves (an op leaving a nest of N loops counts N)";
   }

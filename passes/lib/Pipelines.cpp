@@ -12,6 +12,7 @@
 #include "mlir/Transforms/Passes.h"
 
 #include <mutex>
+#include <utility>
 
 using namespace mlir;
 
@@ -74,4 +75,36 @@ void luisa::ir::registerPipelines() {
                              buildDefaultPipeline);
   PassPipelineRegistration<>("luisa-fast-compile-pipeline",
                              "resource usage only", buildFastCompilePipeline);
+}
+
+namespace {
+std::mutex counterMutex;
+llvm::SmallVector<std::pair<std::string, llvm::SmallVector<luisa::ir::PassCounter>>>
+    publishedCounters;
+} // namespace
+
+void luisa::ir::publishPassCounters(llvm::StringRef pass,
+                                    llvm::ArrayRef<PassCounter> counters) {
+  std::lock_guard lock{counterMutex};
+  auto entry = llvm::find_if(publishedCounters, [&](const auto &e) { return e.first == pass; });
+  if (entry == publishedCounters.end()) {
+    publishedCounters.emplace_back(pass.str(), llvm::SmallVector<PassCounter>{});
+    entry = std::prev(publishedCounters.end());
+  }
+  auto &sums = entry->second;
+  for (const PassCounter &c : counters) {
+    auto it = llvm::find_if(sums, [&](const PassCounter &s) {
+      return llvm::StringRef(s.name) == c.name;
+    });
+    if (it == sums.end())
+      sums.push_back(c);
+    else
+      it->value += c.value;
+  }
+}
+
+llvm::SmallVector<std::pair<std::string, llvm::SmallVector<luisa::ir::PassCounter>>>
+luisa::ir::takePassCounters() {
+  std::lock_guard lock{counterMutex};
+  return std::exchange(publishedCounters, {});
 }

@@ -55,11 +55,14 @@ struct NarrowScopesPass : luisa::ir::impl::NarrowScopesBase<NarrowScopesPass> {
   uint64_t moved = 0;
 
   void runOnOperation() override {
+    moved = 0;
     SmallVector<VarOp> vars;
     getOperation()->walk([&](VarOp var) { vars.push_back(var); });
     for (VarOp var : vars)
       if (narrow(var))
         ++moved;
+    publishPassCounters(getArgument(),
+                        {{"moved", "variables moved into a narrower region", moved}});
     if (report)
       mlir::emitRemark(getOperation()->getLoc()) << "luisa-narrow-scopes: " << moved
                                    << " variables moved";

@@ -30,6 +30,28 @@
 
 using namespace mlir;
 
+namespace {
+
+/// Prints what the luisa passes counted, for -mlir-pass-statistics: Debian's
+/// LLVM is built without statistics, so MLIR's own report is empty.
+void printLuisaPassStatistics() {
+  auto passes = luisa::ir::takePassCounters();
+  if (passes.empty())
+    return;
+  llvm::errs() << "===-------------------------------------------------------------"
+                  "------------===\n"
+               << "                       ... Luisa pass statistics ...\n"
+               << "===-------------------------------------------------------------"
+                  "------------===\n";
+  for (const auto &[pass, counters] : passes) {
+    llvm::errs() << "'" << pass << "'\n";
+    for (const luisa::ir::PassCounter &c : counters)
+      llvm::errs() << "  (S) " << c.value << " " << c.name << " - " << c.description << "\n";
+  }
+}
+
+} // namespace
+
 int main(int argc, char **argv) {
   llvm::InitLLVM initLLVM(argc, argv);
   registerTransformsPasses();
@@ -43,6 +65,11 @@ int main(int argc, char **argv) {
   auto [inputFilename, outputFilename] = registerAndParseCLIOptions(
       argc, argv, "Luisa kernel IR optimizer driver\n", registry);
   MlirOptMainConfig config = MlirOptMainConfig::createFromCLOptions();
+  bool statistics = false;
+  for (int i = 1; i < argc; ++i)
+    if (llvm::StringRef(argv[i]).ltrim('-').starts_with("mlir-pass-statistics"))
+      statistics = true;
+
   if (config.shouldShowDialects())
     return asMainReturnCode(
         MlirOptMain(argc, argv, inputFilename, outputFilename, registry));
@@ -78,7 +105,10 @@ int main(int argc, char **argv) {
     llvm::errs() << errorMessage << "\n";
     return 1;
   }
-  if (failed(MlirOptMain(output->os(), std::move(input), registry, config)))
+  LogicalResult result = MlirOptMain(output->os(), std::move(input), registry, config);
+  if (statistics)
+    printLuisaPassStatistics();
+  if (failed(result))
     return 1;
   output->keep();
   return 0;

@@ -39,6 +39,21 @@ std::optional<Usage> getArgumentUsage(mlir::FunctionOpInterface function,
 /// Runs the analysis of luisa-resource-usage and annotates `module`.
 void annotateResourceUsage(mlir::ModuleOp module);
 
+/// What a luisa pass changed: named counters each pass publishes at the end
+/// of every run. Debian's LLVM is built without statistics, so MLIR's
+/// Pass::Statistic counts nothing; luisa-opt prints these for
+/// -mlir-pass-statistics instead.
+struct PassCounter {
+  const char *name;
+  const char *description;
+  uint64_t value;
+};
+void publishPassCounters(llvm::StringRef pass, llvm::ArrayRef<PassCounter> counters);
+/// The counters published since the last call, summed per pass, in the
+/// order the passes first published.
+llvm::SmallVector<std::pair<std::string, llvm::SmallVector<PassCounter>>>
+takePassCounters();
+
 /// The named pipelines (docs/passes.md).
 void buildDefaultPipeline(mlir::OpPassManager &pm);
 void buildFastCompilePipeline(mlir::OpPassManager &pm);
