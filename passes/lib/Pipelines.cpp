@@ -7,10 +7,13 @@
 
 #include "luisa/passes/Passes.h"
 
+#include "mlir/IR/Builders.h"
+#include "mlir/IR/BuiltinAttributes.h"
 #include "mlir/Pass/PassManager.h"
 #include "mlir/Pass/PassRegistry.h"
 #include "mlir/Transforms/Passes.h"
 
+#include <cstdlib>
 #include <mutex>
 #include <utility>
 
@@ -65,6 +68,43 @@ LogicalResult luisa::ir::buildPipeline(OpPassManager &pm, llvm::StringRef name,
   if (failed(parsePassPipeline(name, pm, errors)))
     return failure();
   pm.addPass(createResourceUsage());
+  return success();
+}
+
+void luisa::ir::attachTagSets(Operation *kernel, llvm::ArrayRef<TagSet> tagSets) {
+  if (tagSets.empty())
+    return;
+  MLIRContext *context = kernel->getContext();
+  Builder b(context);
+  llvm::SmallVector<NamedAttribute> entries;
+  if (auto existing = kernel->getAttrOfType<DictionaryAttr>("luisa.tag_sets"))
+    for (NamedAttribute entry : existing)
+      entries.push_back(entry);
+  for (const TagSet &set : tagSets) {
+    llvm::erase_if(entries, [&](NamedAttribute e) { return e.getName() == set.interface; });
+    entries.push_back(b.getNamedAttr(set.interface, b.getDenseI64ArrayAttr(set.tags)));
+  }
+  kernel->setAttr("luisa.tag_sets", b.getDictionaryAttr(entries));
+}
+
+LogicalResult luisa::ir::runShaderPipeline(ModuleOp module, Operation *kernel,
+                                           llvm::StringRef name,
+                                           llvm::ArrayRef<TagSet> tagSets,
+                                           std::string &error) {
+  attachTagSets(kernel, tagSets);
+  const char *env = std::getenv("LUISA_PIPELINE");
+  std::string pipeline = env && *env ? std::string(env) : name.str();
+  PassManager pm(module.getContext());
+  std::string errors;
+  llvm::raw_string_ostream stream(errors);
+  if (failed(buildPipeline(pm, pipeline, stream))) {
+    error = "unknown pass pipeline '" + pipeline + "': " + errors;
+    return failure();
+  }
+  if (failed(pm.run(module))) {
+    error = "the pass pipeline '" + pipeline + "' failed";
+    return failure();
+  }
   return success();
 }
 

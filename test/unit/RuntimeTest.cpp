@@ -282,3 +282,49 @@ TEST(Runtime, DispatchesCarryTheKernelsResourceUsage) {
   EXPECT_EQ(dispatch.arguments()[4].usage, U::WRITE);
   EXPECT_TRUE(dispatch.arguments()[4].captured);
 }
+
+namespace {
+struct Op {
+  virtual ~Op() = default;
+  virtual Int apply(Expr<int> x) const = 0;
+};
+struct AddOne final : Op {
+  Int apply(Expr<int> x) const override { return x + 1; }
+};
+struct Twice final : Op {
+  Int apply(Expr<int> x) const override { return x * 2; }
+};
+struct Negate final : Op {
+  Int apply(Expr<int> x) const override { return -x; }
+};
+} // namespace
+
+TEST(Runtime, ShadersSpecializeToTheHostsTagSets) {
+  Device &device = cpu();
+  Polymorphic<Op> ops{"Op"};
+  ops.emplace<AddOne>();
+  ops.emplace<Twice>();
+  ops.emplace<Negate>();
+  Kernel1D k = [&](BufferUInt tags, BufferInt values) {
+    UInt i = dispatch_id().x;
+    Int result = 0;
+    ops.dispatch(tags.read(i), [&](const Op *op) { result = op->apply(values.read(i)); });
+    values.write(i, result);
+  };
+  // The host knows only tags 1 and 2 occur: devirtualization drops case 0.
+  ShaderOption option;
+  option.tag_sets = {{"Op", {1u, 2u}}};
+  auto shader = device.compile(k, option);
+  std::vector<uint> tags{1, 2, 2, 1};
+  std::vector<int> values{5, 6, -7, 8};
+  Buffer<uint> t = device.create_buffer<uint>(4);
+  Buffer<int> v = device.create_buffer<int>(4);
+  Stream stream = device.create_stream();
+  stream << t.copy_from(tags.data()) << v.copy_from(values.data())
+         << shader(t, v).dispatch(4) << v.copy_to(values.data()) << synchronize();
+  EXPECT_EQ(values, (std::vector<int>{10, -6, 7, 16}));
+  // A bad pipeline is a clear error naming the kernel.
+  option.pipeline = "no-such-pass";
+  expect_error([&] { (void)device.compile(k, option); },
+               {"kernel @kernel_", "unknown pass pipeline 'no-such-pass'"});
+}

@@ -63,6 +63,14 @@ llvm::orc::SymbolMap runtime_symbols(llvm::orc::LLJIT &jit) {
   return symbols;
 }
 
+/// The host's tag sets in the form the passes take.
+std::vector<luisa::ir::TagSet> to_tag_sets(const ShaderOption &option) {
+  std::vector<luisa::ir::TagSet> sets;
+  for (const ShaderTagSet &set : option.tag_sets)
+    sets.push_back({set.interface, std::vector<int64_t>(set.tags.begin(), set.tags.end())});
+  return sets;
+}
+
 } // namespace
 
 CpuDevice::CpuDevice() = default;
@@ -84,21 +92,6 @@ CpuDevice::~CpuDevice() noexcept {
 CpuShader::~CpuShader() {
   if (jit && library)
     llvm::consumeError(jit->getExecutionSession().removeJITDylib(*library));
-}
-
-/// Runs the IR passes the option (or LUISA_PIPELINE) names.
-static void run_pipeline(mlir::ModuleOp module, const ShaderOption &option,
-                         const std::string &where, std::string &diagnostics) {
-  const char *env = std::getenv("LUISA_PIPELINE");
-  std::string pipeline = env && *env ? env : option.pipeline;
-  mlir::PassManager pm(module.getContext());
-  std::string errors;
-  llvm::raw_string_ostream stream(errors);
-  if (mlir::failed(luisa::ir::buildPipeline(pm, pipeline, stream)))
-    throw RuntimeError(where + ": unknown pass pipeline '" + pipeline + "': " + errors);
-  if (mlir::failed(pm.run(module)))
-    throw RuntimeError(where + ": the pass pipeline '" + pipeline + "' failed:" +
-                       diagnostics);
 }
 
 std::vector<ResourceUsage> CpuDevice::shader_argument_usage(uint64_t handle) const {
@@ -137,7 +130,10 @@ ResourceCreationInfo CpuDevice::create_shader(const ShaderModule &module,
   for (luisa::cpu::KernelInfo &info : luisa::cpu::getKernelInfo(*ir))
     if (info.name == module.kernel_symbol)
       shader->info = std::move(info);
-  run_pipeline(*ir, option, where, diagnostics);
+  std::string pipeline_error;
+  if (mlir::failed(luisa::ir::runShaderPipeline(*ir, kernel, option.pipeline,
+                                                to_tag_sets(option), pipeline_error)))
+    throw RuntimeError(where + ": " + pipeline_error + diagnostics);
   for (unsigned i = 0; i < kernel.getNumArguments(); ++i) {
     std::optional<luisa::ir::Usage> usage = luisa::ir::getArgumentUsage(kernel, i);
     shader->usage.push_back(usage ? static_cast<ResourceUsage>(*usage)

@@ -247,17 +247,13 @@ ResourceCreationInfo OclDevice::create_shader(const ShaderModule &module,
   // The IR passes the option (or LUISA_PIPELINE) names, as on the CPU
   // backend; they end with the resource-usage annotations.
   {
-    const char *env = std::getenv("LUISA_PIPELINE");
-    std::string pipeline = env && *env ? env : option.pipeline;
-    mlir::PassManager pm(&context);
-    std::string errors;
-    llvm::raw_string_ostream stream(errors);
-    if (mlir::failed(luisa::ir::buildPipeline(pm, pipeline, stream)))
-      throw RuntimeError(where + ": unknown pass pipeline '" + pipeline +
-                         "': " + errors);
-    if (mlir::failed(pm.run(*ir)))
-      throw RuntimeError(where + ": the pass pipeline '" + pipeline +
-                         "' failed:" + diagnostics);
+    std::vector<luisa::ir::TagSet> tag_sets;
+    for (const ShaderTagSet &set : option.tag_sets)
+      tag_sets.push_back({set.interface, std::vector<int64_t>(set.tags.begin(), set.tags.end())});
+    std::string pipeline_error;
+    if (mlir::failed(luisa::ir::runShaderPipeline(*ir, kernel, option.pipeline, tag_sets,
+                                                  pipeline_error)))
+      throw RuntimeError(where + ": " + pipeline_error + diagnostics);
   }
   // How the kernel uses its resources, for the command scheduler.
   for (unsigned i = 0; i < kernel.getNumArguments(); ++i) {

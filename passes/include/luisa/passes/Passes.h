@@ -15,6 +15,8 @@
 #include "mlir/Pass/Pass.h"
 
 #include <optional>
+#include <string>
+#include <vector>
 
 namespace mlir {
 class OpPassManager;
@@ -61,6 +63,23 @@ void buildFastCompilePipeline(mlir::OpPassManager &pm);
 /// pass pipeline (to which the usage annotations are appended).
 mlir::LogicalResult buildPipeline(mlir::OpPassManager &pm, llvm::StringRef name,
                                   llvm::raw_ostream &errors);
+/// The tags a kernel's dispatches over `interface` can take (known to the
+/// host, e.g. the materials a scene uses): what luisa-devirtualize prunes
+/// by, as the kernel attribute `luisa.tag_sets`.
+struct TagSet {
+  std::string interface;
+  std::vector<int64_t> tags;
+};
+void attachTagSets(mlir::Operation *kernel, llvm::ArrayRef<TagSet> tagSets);
+
+/// What a backend runs on a shader's module before code generation:
+/// attaches `tagSets` to `kernel`, then runs the pipeline `name` — or the one
+/// the environment variable LUISA_PIPELINE names, when set. On failure
+/// `error` says why (the pass diagnostics go to the context's handler).
+mlir::LogicalResult runShaderPipeline(mlir::ModuleOp module, mlir::Operation *kernel,
+                                      llvm::StringRef name,
+                                      llvm::ArrayRef<TagSet> tagSets, std::string &error);
+
 /// Registers --luisa-default-pipeline and --luisa-fast-compile-pipeline.
 void registerPipelines();
 

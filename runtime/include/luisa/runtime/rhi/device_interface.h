@@ -58,6 +58,14 @@ struct ShaderModule {
   std::vector<CapturedResource> captures;
 };
 
+/// The tags a kernel's Polymorphic dispatches over `interface` can take,
+/// when the host knows (the materials a scene uses): devirtualization
+/// removes the other cases (docs/passes.md).
+struct ShaderTagSet {
+  std::string interface;
+  std::vector<uint32_t> tags;
+};
+
 struct ShaderOption {
   /// Fast-math code generation (reassociation, no NaN/Inf guarantees).
   bool fast_math = false;
@@ -71,6 +79,8 @@ struct ShaderOption {
   /// variable LUISA_PIPELINE, when set, overrides it (for differential
   /// testing).
   std::string pipeline = "default";
+  /// Specialization of the kernel's polymorphic dispatches.
+  std::vector<ShaderTagSet> tag_sets;
 };
 
 class DeviceInterface {
