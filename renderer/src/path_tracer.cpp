@@ -262,23 +262,28 @@ PathTracer::Impl::Impl(Device &d, const Scene &scene, RenderOptions o)
   const float aspect = float(o.resolution.x) / float(o.resolution.y);
 
   auto start = std::chrono::steady_clock::now();
-  // The closest hit along a ray, t < 0 for none. Two-sided Möller–Trumbore.
+  // Two-sided Möller–Trumbore: whether `tri` is hit in (0, t_max), and where.
+  auto intersect = [&](const Var<DeviceTriangle> &tri, Expr<float3> origin,
+                       Expr<float3> direction, Expr<float> t_max, Float &t) {
+    Float3 p = cross(direction, tri.e2);
+    Float det = dot(tri.e1, p);
+    Float inv = 1.f / det;
+    Float3 s = origin - tri.p0;
+    Float u = dot(s, p) * inv;
+    Float3 q = cross(s, tri.e1);
+    Float v = dot(direction, q) * inv;
+    t = dot(tri.e2, q) * inv;
+    return abs(det) > 1e-12f & u >= 0.f & v >= 0.f & u + v <= 1.f & t > 0.f & t < t_max;
+  };
+  // The closest hit along a ray, t < 0 for none.
   Callable closest_hit = [&](Float3 origin, Float3 direction) {
     Var<DeviceHit> hit;
     hit.t = -1.f;
     Float best = std::numeric_limits<float>::infinity();
     $for (i, 0u, triangle_count) {
       Var<DeviceTriangle> tri = triangles->read(i);
-      Float3 p = cross(direction, tri.e2);
-      Float det = dot(tri.e1, p);
-      Float inv = 1.f / det;
-      Float3 s = origin - tri.p0;
-      Float u = dot(s, p) * inv;
-      Float3 q = cross(s, tri.e1);
-      Float v = dot(direction, q) * inv;
-      Float t = dot(tri.e2, q) * inv;
-      $if (abs(det) > 1e-12f & u >= 0.f & v >= 0.f & u + v <= 1.f & t > 0.f &
-           t < best) {
+      Float t;
+      $if (intersect(tri, origin, direction, best, t)) {
         best = t;
         hit.t = t;
         hit.triangle = i;
@@ -291,16 +296,8 @@ PathTracer::Impl::Impl(Device &d, const Scene &scene, RenderOptions o)
     Bool blocked = false;
     $for (i, 0u, triangle_count) {
       Var<DeviceTriangle> tri = triangles->read(i);
-      Float3 p = cross(direction, tri.e2);
-      Float det = dot(tri.e1, p);
-      Float inv = 1.f / det;
-      Float3 s = origin - tri.p0;
-      Float u = dot(s, p) * inv;
-      Float3 q = cross(s, tri.e1);
-      Float v = dot(direction, q) * inv;
-      Float t = dot(tri.e2, q) * inv;
-      $if (abs(det) > 1e-12f & u >= 0.f & v >= 0.f & u + v <= 1.f & t > 0.f &
-           t < distance) {
+      Float t;
+      $if (intersect(tri, origin, direction, distance, t)) {
         blocked = true;
         $break;
       };

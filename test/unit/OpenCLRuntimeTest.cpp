@@ -3,8 +3,8 @@
 // Device selection (LUISA_OPENCL_DEVICE), copies between the host and
 // cl_mem buffers, images held in buffers, kernels with values, buffers and
 // images, the argument checks, the whole-blocks rule for kernels with
-// barriers, build errors and the program cache. Skipped, loudly, when the
-// machine has no OpenCL device.
+// barriers, build errors, the program cache and bounds checks. Skipped,
+// loudly, when the machine has no OpenCL device.
 //
 //===----------------------------------------------------------------------===//
 
@@ -15,7 +15,12 @@
 
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <numeric>
 #include <optional>
 #include <string>
@@ -645,4 +650,146 @@ TEST(OpenCL, PassPipelinesAreChosenByTheOption) {
   bad.pipeline = "no-such-pass";
   expect_error([&] { (void)DEVICE.compile(kernel, bad); },
                {"unknown pass pipeline 'no-such-pass'"});
+}
+
+TEST(OpenCL, OutOfRangeAccessesAreReportedNotExecuted) {
+  REQUIRE_OPENCL();
+  Kernel1D kernel = [](BufferFloat small, BufferFloat big) {
+    UInt i = dispatch_id().x;
+    big.write(i, small.read(i) + 1.f);  // this line is named in the error
+  };
+  auto shader = DEVICE.compile(kernel);
+  Stream stream = DEVICE.create_stream();
+  Buffer<float> small = DEVICE.create_buffer<float>(10);
+  Buffer<float> big = DEVICE.create_buffer<float>(64);
+  std::string line = std::to_string(__LINE__ - 6);
+  // Threads run in parallel: the error names the first to record itself,
+  // one of the indices 10 to 63, and counts the others.
+  std::string message;
+  try {
+    stream << shader(small, big).dispatch(64) << synchronize();
+    FAIL() << "expected a RuntimeError";
+  } catch (const RuntimeError &e) {
+    message = e.what();
+  }
+  for (std::string needle : {"kernel @" + shader.name() + " (defined at ",
+                             std::string("is out of bounds of argument #0 (a buffer) of 10 elements at "),
+                             "OpenCLRuntimeTest.cpp:" + line + ":", std::string("(and 53 more)")})
+    EXPECT_NE(message.find(needle), std::string::npos)
+        << "message \"" << message << "\" lacks \"" << needle << "\"";
+  size_t at = message.find(": index ");
+  ASSERT_NE(at, std::string::npos) << message;
+  unsigned index = unsigned(std::stoul(message.substr(at + 8)));
+  EXPECT_GE(index, 10u) << message;
+  EXPECT_LT(index, 64u) << message;
+  // The in-range threads ran; the others read zero.
+  std::vector<float> got(64);
+  stream << big.copy_to(got.data()) << synchronize();
+  for (float v : got)
+    EXPECT_EQ(v, 1.f);
+  // The stream is usable after the error, and a clean dispatch reports
+  // nothing, also after one with errors in the same list.
+  stream << shader(small, big).dispatch(10) << synchronize();
+  expect_error([&] {
+    stream << shader(small, big).dispatch(10) << shader(small, big).dispatch(11)
+           << shader(small, big).dispatch(10) << synchronize();
+  }, {"index 10 is out of bounds of argument #0 (a buffer) of 10 elements"});
+  for (int i = 0; i < 4; ++i)
+    stream << shader(small, big).dispatch(10);
+  stream << synchronize();
+}
+
+TEST(OpenCL, ImagesCheckStorageAndCoordinates) {
+  REQUIRE_OPENCL();
+  expect_error([&] { (void)DEVICE.create_image<float>(PixelStorage::INT4, 4, 4); },
+               {"float images cannot use INT storage"});
+  expect_error([&] { (void)DEVICE.create_image<int>(PixelStorage::FLOAT4, 4, 4); },
+               {"integer images cannot use HALF or FLOAT storage"});
+  Kernel2D kernel = [](ImageFloat image) {
+    image.write(dispatch_id().xy() + make_uint2(2u), make_float4(1.f));
+  };
+  auto shader = DEVICE.compile(kernel);
+  Image<float> image = DEVICE.create_image<float>(PixelStorage::FLOAT4, 4, 4);
+  Stream stream = DEVICE.create_stream();
+  expect_error([&] { stream << shader(image).dispatch(4, 4) << synchronize(); },
+               {"kernel @" + shader.name(), "is outside argument #0 (an image) of 4 x 4 at ",
+                "OpenCLRuntimeTest.cpp:", "(and 11 more)"});
+  // Only the texels inside were written.
+  std::vector<luisa::float4> texels(16);
+  stream << image.copy_to(texels.data()) << synchronize();
+  for (uint32_t y = 0; y < 4; ++y)
+    for (uint32_t x = 0; x < 4; ++x)
+      EXPECT_EQ(texels[y * 4 + x][0], x >= 2 && y >= 2 ? 1.f : 0.f) << x << ", " << y;
+  // Reads outside an image give zero and are reported; volumes name z.
+  Kernel3D read = [](VolumeVar<float> volume, BufferFloat out) {
+    UInt3 p = dispatch_id();
+    out.write(p.x, volume.read(p + make_uint3(0u, 0u, 3u)).w);
+  };
+  auto reader = DEVICE.compile(read);
+  Volume<float> volume = DEVICE.create_volume<float>(PixelStorage::FLOAT4, 2, 2, 2);
+  Buffer<float> out = DEVICE.create_buffer<float>(1);
+  expect_error([&] { stream << reader(volume, out).dispatch(1, 1, 1) << synchronize(); },
+               {"texel (0, 0, 3) is outside argument #0 (a volume) of 2 x 2 x 2 at "});
+  float w = 1.f;
+  stream << out.copy_to(&w) << synchronize();
+  EXPECT_EQ(w, 0.f);
+}
+
+TEST(OpenCL, OutOfRangeAccessesInCallablesNameTheArgument) {
+  REQUIRE_OPENCL();
+  Buffer<uint> captured = DEVICE.create_buffer<uint>(4);
+  Callable fetch = [](BufferUInt b, UInt i) { return b.read(i); };
+  Callable count = [&](UInt j) { (void)captured->atomic(j).fetch_add(1u); };
+  Kernel1D kernel = [&](BufferUInt in, BufferUInt out, UInt j) {
+    UInt i = dispatch_id().x;
+    out.write(i, fetch(in, i));
+    count(j);
+  };
+  Stream stream = DEVICE.create_stream();
+  Buffer<uint> in = DEVICE.create_buffer<uint>(8), out = DEVICE.create_buffer<uint>(16);
+  for (const char *pipeline : {"default", "none"}) {
+    ShaderOption option;
+    option.pipeline = pipeline;
+    auto shader = DEVICE.compile(kernel, option);
+    // Past `in` (argument #0), through the callable's parameter.
+    expect_error([&] { stream << shader(in, out, 0u).dispatch(9) << synchronize(); },
+                 {"index 8 is out of bounds of argument #0 (a buffer) of 8 elements at ",
+                  "OpenCLRuntimeTest.cpp:"});
+    // Past the captured buffer (argument #3) inside a callable.
+    expect_error([&] { stream << shader(in, out, 4u).dispatch(8) << synchronize(); },
+                 {"index 4 is out of bounds of argument #3 (a captured resource, a buffer) "
+                  "of 4 elements at ", "(and 7 more)"});
+  }
+}
+
+TEST(OpenCL, BoundsChecksCanBeTurnedOff) {
+  REQUIRE_OPENCL();
+  Kernel1D kernel = [](BufferUInt b) { b.write(dispatch_id().x, 7u); };
+  std::string dump = "/tmp/luisa-opencl-bounds-checks-" + std::to_string(getpid());
+  std::filesystem::create_directories(dump);
+  auto source = [&](bool checks) {
+    ScopedEnv env{"LUISA_OPENCL_DUMP_DIR", dump.c_str()};
+    ShaderOption option;
+    option.bounds_checks = checks;
+    auto shader = DEVICE.compile(kernel, option);
+    std::ifstream in{dump + "/" + shader.name() + ".cl"};
+    std::string text{std::istreambuf_iterator<char>(in), {}};
+    return std::make_pair(std::move(shader), text);
+  };
+  auto [checked, checked_source] = source(true);
+  auto [unchecked, unchecked_source] = source(false);
+  std::filesystem::remove_all(dump);
+  EXPECT_NE(checked_source.find("__global uint *luisa_errors"), std::string::npos);
+  EXPECT_NE(checked_source.find("luisa_check_index("), std::string::npos);
+  // Off: the kernel has no error parameter and no checks.
+  ASSERT_FALSE(unchecked_source.empty());
+  EXPECT_EQ(unchecked_source.find("luisa_errors"), std::string::npos) << unchecked_source;
+  Stream stream = DEVICE.create_stream();
+  Buffer<uint> buffer = DEVICE.create_buffer<uint>(256);
+  std::vector<uint> got(256);
+  stream << unchecked(buffer).dispatch(256) << buffer.copy_to(got.data())
+         << synchronize();
+  for (uint v : got)
+    ASSERT_EQ(v, 7u);
+  stream << checked(buffer).dispatch(256) << synchronize();
 }

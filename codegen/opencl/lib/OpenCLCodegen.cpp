@@ -40,10 +40,23 @@
 #include "llvm/Support/FormatVariadic.h"
 #include "llvm/Support/raw_ostream.h"
 
+#include <algorithm>
+#include <map>
 #include <set>
 
 using namespace mlir;
 using namespace luisa::ir;
+
+// kBoundsCheckPreamble's luisa_record_error writes these indices.
+static_assert(luisa::opencl::kErrorCount == 0 && luisa::opencl::kErrorClaimed == 1 &&
+                  luisa::opencl::kErrorArgument == 2 && luisa::opencl::kErrorIndex == 3 &&
+                  luisa::opencl::kErrorSize == 4 && luisa::opencl::kErrorSite == 5 &&
+                  luisa::opencl::kErrorKind == 6 && luisa::opencl::kErrorY == 7 &&
+                  luisa::opencl::kErrorZ == 8 && luisa::opencl::kErrorHeight == 9 &&
+                  luisa::opencl::kErrorDepth == 10 && luisa::opencl::kErrorCountHigh == 11 &&
+                  luisa::opencl::kErrorRecordSize == 12 &&
+                  luisa::opencl::kErrorKindBuffer == 0 && luisa::opencl::kErrorKindTexel == 1,
+              "the ErrorRecord layout is spelled out in Preamble.h");
 
 namespace luisa::opencl {
 
@@ -87,6 +100,47 @@ bool usesBarrier(Operation *function, ModuleOp module,
     if (auto call = dyn_cast<CallOp>(op))
       if (Operation *callee = module.lookupSymbol(call.getCalleeAttr()))
         if (usesBarrier(callee, module, memo)) {
+          result = true;
+          return WalkResult::interrupt();
+        }
+    return WalkResult::advance();
+  });
+  return memo[function] = result;
+}
+
+/// "file:line:col" of the innermost file location in `loc` (as the CPU code
+/// generator names bounds-check sites), "<unknown>" without one.
+std::string siteOf(Location loc) {
+  std::string site = "<unknown>";
+  loc->walk([&](Location inner) {
+    if (auto file = dyn_cast<FileLineColLoc>(inner)) {
+      site = (file.getFilename().getValue() + ":" + Twine(file.getLine()) +
+              ":" + Twine(file.getColumn()))
+                 .str();
+      return WalkResult::interrupt();
+    }
+    return WalkResult::advance();
+  });
+  return site;
+}
+
+/// Whether `function` accesses a buffer or an image, directly or through
+/// calls: with bounds checks such a callable takes `luisa_errors`.
+bool accessesResources(Operation *function, ModuleOp module,
+                       llvm::DenseMap<Operation *, bool> &memo) {
+  if (auto it = memo.find(function); it != memo.end())
+    return it->second;
+  memo[function] = false;
+  bool result = false;
+  function->walk([&](Operation *op) {
+    if (isa<BufferReadOp, BufferWriteOp, AtomicOp, AtomicCompareExchangeOp,
+            ImageReadOp, ImageWriteOp>(op)) {
+      result = true;
+      return WalkResult::interrupt();
+    }
+    if (auto call = dyn_cast<CallOp>(op))
+      if (Operation *callee = module.lookupSymbol(call.getCalleeAttr()))
+        if (accessesResources(callee, module, memo)) {
           result = true;
           return WalkResult::interrupt();
         }
@@ -147,6 +201,27 @@ private:
   LogicalResult emitLuisa(Operation &op);
   std::string constant(Attribute attr, Type type);
 
+  // ---- Bounds checks -------------------------------------------------------
+  /// Whether `function` takes `luisa_errors`: with bounds checks, every
+  /// kernel and callable that accesses a buffer or an image (directly or
+  /// through calls).
+  bool takesErrors(Operation *function) {
+    return options.boundsChecks && accessesResources(function, module, accessMemo);
+  }
+  /// The id of `op`'s location in the site table.
+  unsigned site(Operation *op);
+  /// The kernel argument index of resource `value`: a constant in kernels,
+  /// the `aN_arg` parameter in callables.
+  std::string argumentOf(Value value);
+  /// `luisa_check_index(...)` for the access `op` of `buffer[index]`.
+  std::string checkIndex(Operation *op, Value buffer, Value index);
+  /// Defines `result` as `expression`, an access of `buffer[index]`; with
+  /// bounds checks only in range, else zero.
+  void defineAccess(Operation *op, Value result, const std::string &expression,
+                    Value buffer, Value index);
+  /// With bounds checks, the statement that checks texel `coord` of `image`.
+  void checkTexel(Operation *op, Value image, const std::string &coord);
+
   ModuleOp module;
   const CodegenOptions &options;
   std::string typedefs;
@@ -162,6 +237,10 @@ private:
   bool usesInt64Atomics = false;
   bool inKernel = false;
   Type returnType;
+  llvm::DenseMap<Operation *, bool> accessMemo;
+  llvm::DenseMap<Value, std::string> argumentIndices;
+  std::vector<std::string> sites;
+  std::map<std::string, unsigned> siteIds;
 };
 
 // ---------------------------------------------------------------------------
@@ -396,6 +475,54 @@ std::string Emitter::constant(Attribute attr, Type type) {
 }
 
 // ---------------------------------------------------------------------------
+// Bounds checks
+// ---------------------------------------------------------------------------
+
+unsigned Emitter::site(Operation *op) {
+  std::string text = siteOf(op->getLoc());
+  auto [it, inserted] = siteIds.try_emplace(text, unsigned(sites.size()));
+  if (inserted)
+    sites.push_back(text);
+  return it->second;
+}
+
+std::string Emitter::argumentOf(Value value) {
+  auto it = argumentIndices.find(value);
+  return it != argumentIndices.end() ? it->second : "0xffffffffu";
+}
+
+std::string Emitter::checkIndex(Operation *op, Value buffer, Value index) {
+  return "luisa_check_index(luisa_errors, " + argumentOf(buffer) + ", " +
+         name(index) + ", " + name(buffer) + "_size, " +
+         std::to_string(site(op)) + "u)";
+}
+
+void Emitter::defineAccess(Operation *op, Value result,
+                           const std::string &expression, Value buffer,
+                           Value index) {
+  if (!options.boundsChecks)
+    return define(result, expression);
+  Type type = result.getType();
+  std::string n = fresh("v");
+  names[result] = n;
+  bool aggregate = !type.isIntOrFloat() && !isVector(type);
+  line() << regType(type) << " " << n << " = "
+         << (aggregate ? "{0}" : "(" + regType(type) + ")(0)") << ";";
+  endLine(op);
+  line() << "if (" << checkIndex(op, buffer, index) << ") " << n << " = "
+         << expression << ";";
+  endLine(op);
+}
+
+void Emitter::checkTexel(Operation *op, Value image, const std::string &coord) {
+  if (!options.boundsChecks)
+    return;
+  line() << "luisa_check_texel(luisa_errors, " << argumentOf(image) << ", "
+         << name(image) << "_desc, " << coord << ", " << site(op) << "u);";
+  endLine(op);
+}
+
+// ---------------------------------------------------------------------------
 // Functions
 // ---------------------------------------------------------------------------
 
@@ -405,8 +532,10 @@ LogicalResult Emitter::emitFunction(Operation *function) {
   auto iface = cast<FunctionOpInterface>(function);
   Block &entry = function->getRegion(0).front();
   names.clear();
+  argumentIndices.clear();
   counter = 0;
   std::string symbol = functionName(function);
+  bool errors = takesErrors(function);
   llvm::SmallVector<std::string> parameters;
   llvm::SmallVector<std::string> prologue;
   for (auto [i, argument] : llvm::enumerate(entry.getArguments())) {
@@ -441,9 +570,22 @@ LogicalResult Emitter::emitFunction(Operation *function) {
     } else {
       parameters.push_back((kernel ? storageType(type) : regType(type)) + " " + n);
     }
+    if (errors && isa<BufferType, ImageType, VolumeType>(type)) {
+      // Errors name the kernel argument: kernels know its index, callables
+      // are told it with the resource.
+      if (kernel) {
+        argumentIndices[argument] = std::to_string(i) + "u";
+      } else {
+        parameters.push_back("uint " + n + "_arg");
+        argumentIndices[argument] = n + "_arg";
+      }
+    }
   }
-  if (kernel) {
+  if (kernel)
     parameters.push_back("uint4 luisa_dispatch_size");
+  if (errors)
+    parameters.push_back("__global uint *luisa_errors");
+  if (kernel) {
     auto block = kernel.getBlockSize();
     out << "__kernel __attribute__((reqd_work_group_size(" << block[0] << ", "
         << block[1] << ", " << block[2] << "))) void " << symbol << "("
@@ -1113,13 +1255,18 @@ LogicalResult Emitter::emitLuisa(Operation &op) {
         return success();
       })
       .Case([&](BufferReadOp r) {
-        define(r.getResult(),
-               fromStorage(r.getType(), name(r.getBuffer()) + "[" + name(r.getIndex()) + "]"));
+        defineAccess(&op, r.getResult(),
+                     fromStorage(r.getType(), name(r.getBuffer()) + "[" +
+                                                  name(r.getIndex()) + "]"),
+                     r.getBuffer(), r.getIndex());
         return success();
       })
       .Case([&](BufferWriteOp w) {
-        line() << name(w.getBuffer()) << "[" << name(w.getIndex()) << "] = "
-               << toStorage(w.getValue().getType(), name(w.getValue())) << ";";
+        line();
+        if (options.boundsChecks)
+          out << "if (" << checkIndex(&op, w.getBuffer(), w.getIndex()) << ") ";
+        out << name(w.getBuffer()) << "[" << name(w.getIndex()) << "] = "
+            << toStorage(w.getValue().getType(), name(w.getValue())) << ";";
         endLine(&op);
         return success();
       })
@@ -1131,16 +1278,19 @@ LogicalResult Emitter::emitLuisa(Operation &op) {
         Type t = a.getType();
         std::string address = "&" + name(a.getBuffer()) + "[" + name(a.getIndex()) + "]";
         std::string v = name(a.getValue());
+        auto access = [&](const std::string &e) {
+          defineAccess(&op, a.getResult(), e, a.getBuffer(), a.getIndex());
+        };
         using K = AtomicKind;
         K kind = a.getKind();
         if (t.isF32()) {
           std::string p = "(volatile __global float *)" + address;
           switch (kind) {
-          case K::Exchange: define(a.getResult(), "atomic_xchg(" + p + ", " + v + ")"); break;
-          case K::Add: define(a.getResult(), "luisa_atomic_add_f32(" + p + ", " + v + ")"); break;
-          case K::Sub: define(a.getResult(), "luisa_atomic_sub_f32(" + p + ", " + v + ")"); break;
-          case K::Min: define(a.getResult(), "luisa_atomic_min_f32(" + p + ", " + v + ")"); break;
-          case K::Max: define(a.getResult(), "luisa_atomic_max_f32(" + p + ", " + v + ")"); break;
+          case K::Exchange: access("atomic_xchg(" + p + ", " + v + ")"); break;
+          case K::Add: access("luisa_atomic_add_f32(" + p + ", " + v + ")"); break;
+          case K::Sub: access("luisa_atomic_sub_f32(" + p + ", " + v + ")"); break;
+          case K::Min: access("luisa_atomic_min_f32(" + p + ", " + v + ")"); break;
+          case K::Max: access("luisa_atomic_max_f32(" + p + ", " + v + ")"); break;
           default: return op.emitError("this atomic operation does not apply to floats");
           }
           return success();
@@ -1164,24 +1314,26 @@ LogicalResult Emitter::emitLuisa(Operation &op) {
         }
         std::string call = prefix + f + "((volatile __global " + type + " *)" + address +
                            ", (" + type + ")" + v + ")";
-        define(a.getResult(), "(" + regType(t) + ")" + call);
+        access("(" + regType(t) + ")" + call);
         return success();
       })
       .Case([&](AtomicCompareExchangeOp a) {
         Type t = a.getType();
         std::string address = "&" + name(a.getBuffer()) + "[" + name(a.getIndex()) + "]";
         std::string expected = name(a.getExpected()), desired = name(a.getDesired());
+        auto access = [&](const std::string &e) {
+          defineAccess(&op, a.getResult(), e, a.getBuffer(), a.getIndex());
+        };
         if (t.isF32()) {
-          define(a.getResult(), "as_float(atomic_cmpxchg((volatile __global uint *)" +
-                                    address + ", as_uint(" + expected + "), as_uint(" +
-                                    desired + ")))");
+          access("as_float(atomic_cmpxchg((volatile __global uint *)" + address +
+                 ", as_uint(" + expected + "), as_uint(" + desired + ")))");
         } else if (t.isInteger(64)) {
           usesInt64Atomics = true;
-          define(a.getResult(), "atom_cmpxchg((volatile __global ulong *)" + address + ", " +
-                                    expected + ", " + desired + ")");
+          access("atom_cmpxchg((volatile __global ulong *)" + address + ", " + expected +
+                 ", " + desired + ")");
         } else {
-          define(a.getResult(), "atomic_cmpxchg((volatile __global uint *)" + address +
-                                    ", " + expected + ", " + desired + ")");
+          access("atomic_cmpxchg((volatile __global uint *)" + address + ", " + expected +
+                 ", " + desired + ")");
         }
         return success();
       })
@@ -1192,6 +1344,7 @@ LogicalResult Emitter::emitLuisa(Operation &op) {
                                 : cast<ImageType>(image).getPixelKind();
         std::string coord = volume ? name(r.getCoord())
                                    : "(uint3)(" + name(r.getCoord()) + ", 0u)";
+        checkTexel(&op, r.getImage(), coord);
         std::string args = name(r.getImage()) + ", " + name(r.getImage()) + "_desc, " + coord;
         if (kind == PixelKind::Float)
           define(r.getResult(), "luisa_image_read_float(" + args + ")");
@@ -1207,6 +1360,7 @@ LogicalResult Emitter::emitLuisa(Operation &op) {
                                 : cast<ImageType>(image).getPixelKind();
         std::string coord = volume ? name(w.getCoord())
                                    : "(uint3)(" + name(w.getCoord()) + ", 0u)";
+        checkTexel(&op, w.getImage(), coord);
         line() << (kind == PixelKind::Float ? "luisa_image_write_float("
                                             : "luisa_image_write_int(")
                << name(w.getImage()) << ", " << name(w.getImage()) << "_desc, " << coord
@@ -1246,6 +1400,7 @@ LogicalResult Emitter::emitLuisa(Operation &op) {
       .Case([&](CallOp c) {
         llvm::SmallVector<std::string> args;
         auto callee = module.lookupSymbol<CallableOp>(c.getCalleeAttr());
+        bool errors = takesErrors(callee);
         for (Value v : c.getOperands()) {
           Type t = v.getType();
           args.push_back(name(v));
@@ -1253,7 +1408,11 @@ LogicalResult Emitter::emitLuisa(Operation &op) {
             args.push_back(name(v) + "_size");
           else if (isa<ImageType, VolumeType>(t))
             args.push_back(name(v) + "_desc");
+          if (errors && isa<BufferType, ImageType, VolumeType>(t))
+            args.push_back(argumentOf(v));
         }
+        if (errors)
+          args.push_back("luisa_errors");
         std::string call = functionName(callee) + "(" + llvm::join(args, ", ") + ")";
         if (c.getNumResults() == 0) {
           line() << call << ";";
@@ -1465,6 +1624,10 @@ LogicalResult Emitter::run(std::string &result, SmallVectorImpl<KernelInfo> *ker
         }
       }
       info.dispatchSizeParameter = parameter;
+      if (takesErrors(kernel)) {
+        info.errorsParameter = parameter + 1;
+        info.sites = sites;
+      }
     }
   }
 
@@ -1476,6 +1639,20 @@ LogicalResult Emitter::run(std::string &result, SmallVectorImpl<KernelInfo> *ker
     header += "#pragma OPENCL EXTENSION cl_khr_int64_base_atomics : enable\n"
               "#pragma OPENCL EXTENSION cl_khr_int64_extended_atomics : enable\n";
   header += kPreamble;
+  if (options.boundsChecks) {
+    header += kBoundsCheckPreamble;
+    if (options.locationComments && !sites.empty()) {
+      header += "/* Bounds-check sites (luisa_errors[5]):\n";
+      for (auto [i, text] : llvm::enumerate(sites)) {
+        std::string safe = text;
+        for (size_t at = 0; (at = safe.find("*/", at)) != std::string::npos;)
+          safe.replace(at, 2, "* /");
+        std::replace(safe.begin(), safe.end(), '\n', ' ');
+        header += "   " + std::to_string(i) + ": " + safe + "\n";
+      }
+      header += "*/\n";
+    }
+  }
   if (usesDouble)
     header += "inline ushort luisa_f64_to_f16(double x) {\n  ushort h;\n"
               "  vstore_half_rte(x, 0, (half *)&h);\n  return h;\n}\n";
@@ -1512,6 +1689,11 @@ void registerToOpenCLTranslation() {
   static llvm::cl::opt<bool> noLocations(
       "luisa-opencl-no-locations",
       llvm::cl::desc("OpenCL: no // file:line comments"), llvm::cl::init(false));
+  static llvm::cl::opt<bool> boundsChecks(
+      "luisa-opencl-bounds-checks",
+      llvm::cl::desc("OpenCL: check buffer indices and texel coordinates, "
+                     "recording errors in luisa_errors"),
+      llvm::cl::init(false));
   TranslateFromMLIRRegistration registration(
       "luisa-to-opencl", "translate the luisa dialect to OpenCL C 1.2",
       [](Operation *op, raw_ostream &output) -> LogicalResult {
@@ -1520,6 +1702,7 @@ void registerToOpenCLTranslation() {
           return op->emitError("expected a module");
         CodegenOptions options;
         options.fastMath = fastMath;
+        options.boundsChecks = boundsChecks;
         options.locationComments = !noLocations;
         FailureOr<std::string> source = translateToOpenCL(module, options);
         if (failed(source))

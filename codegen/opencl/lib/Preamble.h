@@ -4,7 +4,9 @@
 // values live in float registers and ushort memory, since OpenCL 1.2 without
 // cl_khr_fp16 allows `half` only behind pointers), the image texel access of
 // the images-in-buffers ABI, float atomics by compare-and-swap, and the few
-// integer built-ins OpenCL 1.2 lacks.
+// integer built-ins OpenCL 1.2 lacks. With bounds checks kBoundsCheckPreamble
+// follows: recording errors in `luisa_errors` (at the indices of
+// ErrorRecord, luisa/codegen/opencl/ABI.h).
 //
 //===----------------------------------------------------------------------===//
 
@@ -125,6 +127,33 @@ inline void luisa_image_write_int(__global uchar *p, uint4 d, uint3 c, uint4 x) 
     else if (kind == 3u) vstore_half_rte((float)(int)v[i], i, (__global half *)t);
     else ((__global uint *)t)[i] = v[i];
   }
+}
+)CLC";
+
+/// With bounds checks, after kPreamble: recording accesses out of range in
+/// the kernel's `luisa_errors` buffer (ErrorRecord of OpenCLCodegen.h).
+inline constexpr const char *kBoundsCheckPreamble = R"CLC(
+/* Bounds checks. luisa_errors: [0] count (low bits), [1] claimed, then the
+   first error: [2] argument, [3] index or x, [4] size or width, [5] site,
+   [6] kind (0 buffer, 1 texel), [7] y, [8] z, [9] height, [10] depth;
+   [11] count (high bits). */
+inline void luisa_record_error(__global uint *e, uint kind, uint argument, uint site, uint3 at, uint3 extent) {
+  if (atomic_inc(&e[0]) == 0xffffffffu) atomic_inc(&e[11]);
+  if (atomic_cmpxchg(&e[1], 0u, 1u) != 0u) return;
+  e[2] = argument; e[3] = at.x; e[4] = extent.x; e[5] = site;
+  e[6] = kind; e[7] = at.y; e[8] = at.z; e[9] = extent.y; e[10] = extent.z;
+}
+/* Whether index < size; records the error if not. */
+inline bool luisa_check_index(__global uint *e, uint argument, uint index, uint size, uint site) {
+  if (index < size) return true;
+  luisa_record_error(e, 0u, argument, site, (uint3)(index, 0u, 0u), (uint3)(size, 1u, 1u));
+  return false;
+}
+/* Whether texel c is inside the image of descriptor d; records the error if not. */
+inline bool luisa_check_texel(__global uint *e, uint argument, uint4 d, uint3 c, uint site) {
+  if (luisa_texel_inside(d, c)) return true;
+  luisa_record_error(e, 1u, argument, site, c, d.xyz);
+  return false;
 }
 )CLC";
 

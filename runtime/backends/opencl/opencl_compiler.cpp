@@ -270,6 +270,7 @@ ResourceCreationInfo OclDevice::create_shader(const ShaderModule &module,
 
   luisa::opencl::CodegenOptions options;
   options.fastMath = option.fast_math;
+  options.boundsChecks = option.bounds_checks;
   llvm::SmallVector<luisa::opencl::KernelInfo> kernels;
   mlir::FailureOr<std::string> source =
       luisa::opencl::translateToOpenCL(*ir, options, &kernels);
@@ -285,6 +286,8 @@ ResourceCreationInfo OclDevice::create_shader(const ShaderModule &module,
   shader->block_size = info->blockSize;
   shader->uses_barrier = info->usesBarrier;
   shader->dispatch_size_parameter = info->dispatchSizeParameter;
+  shader->errors_parameter = info->errorsParameter;
+  shader->sites = info->sites;
   for (const luisa::opencl::ArgumentInfo &a : info->arguments)
     shader->arguments.push_back({convert(a.kind), a.size, a.elementStride,
                                  a.pixelKind, a.firstParameter});

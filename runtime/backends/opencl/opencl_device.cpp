@@ -2,6 +2,7 @@
 
 #include "opencl_device.h"
 
+#include "luisa/codegen/opencl/ABI.h"
 #include "luisa/runtime/error.h"
 
 #include <algorithm>
@@ -281,6 +282,52 @@ OclShader::~OclShader() {
 }
 
 //===----------------------------------------------------------------------===//
+// Bounds-check records
+//===----------------------------------------------------------------------===//
+
+ErrorRecordPool::~ErrorRecordPool() { clear(); }
+
+cl_mem ErrorRecordPool::acquire() {
+  {
+    std::lock_guard lock{_mutex};
+    if (!_free.empty()) {
+      cl_mem memory = _free.back();
+      _free.pop_back();
+      return memory;
+    }
+  }
+  // Zeroed at creation, so that no fill command is needed.
+  cl_uint zeros[luisa::opencl::kErrorRecordSize] = {};
+  cl_int status = CL_SUCCESS;
+  cl_mem memory = clCreateBuffer(_context, CL_MEM_READ_WRITE | CL_MEM_COPY_HOST_PTR,
+                                 sizeof(zeros), zeros, &status);
+  check(status, "clCreateBuffer", "allocating a bounds-check record");
+  return memory;
+}
+
+void ErrorRecordPool::release(cl_mem memory, bool zero) {
+  if (zero) {
+    std::lock_guard lock{_mutex};
+    // As many as were in flight at once, within reason.
+    if (_free.size() < 1024) {
+      _free.push_back(memory);
+      return;
+    }
+  }
+  clReleaseMemObject(memory);
+}
+
+void ErrorRecordPool::clear() {
+  std::vector<cl_mem> memories;
+  {
+    std::lock_guard lock{_mutex};
+    memories.swap(_free);
+  }
+  for (cl_mem memory : memories)
+    clReleaseMemObject(memory);
+}
+
+//===----------------------------------------------------------------------===//
 // Streams
 //===----------------------------------------------------------------------===//
 
@@ -327,7 +374,8 @@ void OclStream::submit(std::vector<Enqueue> commands,
         clReleaseEvent(_gate);
         _gate = nullptr;
       }
-      completion.events.emplace_back(std::move(command.what), event);
+      completion.events.push_back(
+          {std::move(command.what), event, std::move(command.completed)});
     }
     if (!failure && !callbacks.empty()) {
       // Commands submitted later wait until these callbacks have run.
@@ -366,18 +414,26 @@ void OclStream::synchronize() {
 
 void OclStream::complete(Completion &completion) {
   std::exception_ptr error;
-  for (auto &[what, event] : completion.events) {
+  for (Pending &pending : completion.events) {
     cl_int status = CL_SUCCESS;
-    clWaitForEvents(1, &event);
-    cl_int info = clGetEventInfo(event, CL_EVENT_COMMAND_EXECUTION_STATUS,
+    clWaitForEvents(1, &pending.event);
+    cl_int info = clGetEventInfo(pending.event, CL_EVENT_COMMAND_EXECUTION_STATUS,
                                  sizeof(status), &status, nullptr);
     if (info != CL_SUCCESS)
       status = info;
     if (status < 0 && !error)
       error = std::make_exception_ptr(RuntimeError(
-          what + " failed on the device with " + error_name(status) + " (" +
-          std::to_string(status) + ")"));
-    clReleaseEvent(event);
+          pending.what + " failed on the device with " + error_name(status) +
+          " (" + std::to_string(status) + ")"));
+    clReleaseEvent(pending.event);
+    if (status >= 0 && pending.completed) {
+      try {
+        pending.completed();
+      } catch (...) {
+        if (!error)
+          error = std::current_exception();
+      }
+    }
   }
   completion.events.clear();
   completion.keep_alive.clear();
@@ -445,6 +501,7 @@ OclDevice::OclDevice(const DeviceEntry &entry)
     clReleaseContext(_context);
     check(status, "clCreateCommandQueue", "opening the OpenCL device " + _name);
   }
+  _error_records = std::make_shared<ErrorRecordPool>(_context);
   _max_work_group_size =
       device_value<size_t>(_device, CL_DEVICE_MAX_WORK_GROUP_SIZE);
   _local_memory_size = device_value<cl_ulong>(_device, CL_DEVICE_LOCAL_MEM_SIZE);
@@ -474,6 +531,8 @@ OclDevice::~OclDevice() noexcept {
   shaders.clear();
   buffers.clear();
   textures.clear();
+  if (_error_records)
+    _error_records->clear();
   for (auto &[key, program] : _program_cache)
     clReleaseProgram(program);
   _program_cache.clear();
@@ -692,7 +751,7 @@ OclStream::Enqueue OclDevice::prepare(Command &command) {
                     "clEnqueueWriteBuffer", what);
               return event;
             },
-            {buffer}};
+            {buffer}, nullptr};
   }
   case Command::Tag::BUFFER_DOWNLOAD: {
     auto &c = static_cast<BufferDownloadCommand &>(command);
@@ -714,7 +773,7 @@ OclStream::Enqueue OclDevice::prepare(Command &command) {
                     "clEnqueueReadBuffer", what);
               return event;
             },
-            {buffer}};
+            {buffer}, nullptr};
   }
   case Command::Tag::BUFFER_COPY: {
     auto &c = static_cast<BufferCopyCommand &>(command);
@@ -752,7 +811,7 @@ OclStream::Enqueue OclDevice::prepare(Command &command) {
                     "clEnqueueCopyBuffer", what);
               return event;
             },
-            {src, dst, temporary_owner}};
+            {src, dst, temporary_owner}, nullptr};
   }
   case Command::Tag::TEXTURE_UPLOAD: {
     auto &c = static_cast<TextureUploadCommand &>(command);
@@ -769,7 +828,7 @@ OclStream::Enqueue OclDevice::prepare(Command &command) {
                     "clEnqueueWriteBuffer", what);
               return event;
             },
-            {texture}};
+            {texture}, nullptr};
   }
   case Command::Tag::TEXTURE_DOWNLOAD: {
     auto &c = static_cast<TextureDownloadCommand &>(command);
@@ -786,7 +845,7 @@ OclStream::Enqueue OclDevice::prepare(Command &command) {
                     "clEnqueueReadBuffer", what);
               return event;
             },
-            {texture}};
+            {texture}, nullptr};
   }
   case Command::Tag::SHADER_DISPATCH:
     return prepare_dispatch(static_cast<ShaderDispatchCommand &>(command));
@@ -807,6 +866,67 @@ KernelArgument kernel_argument(unsigned index, const T &value) {
   KernelArgument argument{index, std::vector<std::byte>(sizeof(T))};
   std::memcpy(argument.bytes.data(), &value, sizeof(T));
   return argument;
+}
+
+using Record = std::array<cl_uint, luisa::opencl::kErrorRecordSize>;
+
+/// The bounds-check record of one dispatch: the cl_mem its kernel writes
+/// (luisa_errors), the host copy it is read back into right after the
+/// kernel, and that read's event. Back to the pool if it stayed zero.
+struct DispatchRecord {
+  std::shared_ptr<ErrorRecordPool> pool;
+  cl_mem memory = nullptr;
+  Record host{};
+  cl_event read = nullptr;
+  cl_int read_status = CL_SUCCESS;
+  /// Whether `memory` is known to hold zeros: until the kernel is enqueued,
+  /// and again once the record read back is all zero.
+  bool zero = true;
+
+  explicit DispatchRecord(std::shared_ptr<ErrorRecordPool> p)
+      : pool{std::move(p)}, memory{pool->acquire()} {}
+  DispatchRecord(const DispatchRecord &) = delete;
+  DispatchRecord &operator=(const DispatchRecord &) = delete;
+  ~DispatchRecord() {
+    if (read) {
+      // `host` is the read's destination: it must land first.
+      clWaitForEvents(1, &read);
+      clReleaseEvent(read);
+    }
+    pool->release(memory, zero);
+  }
+};
+
+/// The first error of a record, in the cpu backend's words: "index 10 is out
+/// of bounds of argument #0 (a buffer) of 10 elements at main.cpp:42:16".
+std::string describe_record(const OclShader &shader,
+                            const std::vector<bool> &captured,
+                            const Record &r) {
+  namespace abi = luisa::opencl;
+  bool texel = r[abi::kErrorKind] == abi::kErrorKindTexel;
+  cl_uint argument = r[abi::kErrorArgument];
+  std::string what = texel ? "an image" : "a buffer";
+  if (argument < shader.arguments.size())
+    what = "argument #" + std::to_string(argument) + " (" +
+           (argument < captured.size() && captured[argument]
+                ? "a captured resource, "
+                : "") +
+           kind_name(shader.arguments[argument].kind) + ")";
+  cl_uint site = r[abi::kErrorSite];
+  std::string at = site < shader.sites.size() ? shader.sites[site] : "<unknown>";
+  if (!texel)
+    return "index " + std::to_string(r[abi::kErrorIndex]) +
+           " is out of bounds of " + what + " of " +
+           std::to_string(r[abi::kErrorSize]) + " elements at " + at;
+  cl_uint z = r[abi::kErrorZ], depth = r[abi::kErrorDepth];
+  std::string coordinate = "(" + std::to_string(r[abi::kErrorIndex]) + ", " +
+                           std::to_string(r[abi::kErrorY]) +
+                           (depth > 1 || z ? ", " + std::to_string(z) : "") + ")";
+  std::string extent = std::to_string(r[abi::kErrorSize]) + " x " +
+                       std::to_string(r[abi::kErrorHeight]) +
+                       (depth > 1 ? " x " + std::to_string(depth) : "");
+  return "texel " + coordinate + " is outside " + what + " of " + extent +
+         " at " + at;
 }
 
 } // namespace
@@ -929,9 +1049,49 @@ OclStream::Enqueue OclDevice::prepare_dispatch(ShaderDispatchCommand &command) {
 
   std::string what = "kernel " + shader->display_name + " dispatched over " +
                      size_text(size);
+  // With bounds checks the kernel records its accesses out of range in a
+  // small buffer, read back right after it; the stream's worker turns a
+  // non-zero record into the error the next synchronize() throws.
+  std::shared_ptr<DispatchRecord> record;
+  std::function<void()> completed;
+  if (shader->errors_parameter) {
+    record = std::make_shared<DispatchRecord>(_error_records);
+    parameters.push_back(kernel_argument(*shader->errors_parameter, record->memory));
+    keep_alive.push_back(record);
+    std::vector<bool> captured;
+    for (const ShaderDispatchCommand::Argument &arg : arguments)
+      captured.push_back(arg.captured);
+    completed = [record, shader, captured = std::move(captured), what] {
+      namespace abi = luisa::opencl;
+      if (record->read_status != CL_SUCCESS)
+        check(record->read_status, "clEnqueueReadBuffer",
+              what + ": reading back its bounds-check record");
+      cl_int status = CL_SUCCESS;
+      clWaitForEvents(1, &record->read);
+      cl_int info = clGetEventInfo(record->read, CL_EVENT_COMMAND_EXECUTION_STATUS,
+                                   sizeof(status), &status, nullptr);
+      clReleaseEvent(record->read);
+      record->read = nullptr;
+      if (info != CL_SUCCESS || status < 0)
+        throw RuntimeError(what + ": reading back its bounds-check record failed with " +
+                           error_name(info != CL_SUCCESS ? info : status));
+      const Record &r = record->host;
+      record->zero = std::all_of(r.begin(), r.end(), [](cl_uint v) { return v == 0; });
+      uint64_t count = uint64_t(r[abi::kErrorCount]) |
+                       uint64_t(r[abi::kErrorCountHigh]) << 32;
+      if (count == 0 && r[abi::kErrorClaimed] == 0)
+        return;
+      std::string message = "kernel " + shader->display_name + ": " +
+                            describe_record(*shader, captured, r);
+      if (count > 1)
+        message += " (and " + std::to_string(count - 1) + " more)";
+      throw RuntimeError(message);
+    };
+  }
   OclShader *raw = shader.get();
+  DispatchRecord *raw_record = record.get();
   return {what,
-          [raw, parameters = std::move(parameters), global, local,
+          [raw, raw_record, parameters = std::move(parameters), global, local,
            what](cl_command_queue queue, const cl_event *wait) {
             std::lock_guard lock{raw->mutex};
             for (const KernelArgument &p : parameters)
@@ -940,13 +1100,21 @@ OclStream::Enqueue OclDevice::prepare_dispatch(ShaderDispatchCommand &command) {
                     "clSetKernelArg", what + ": parameter #" +
                                           std::to_string(p.index));
             cl_event event = nullptr;
+            if (raw_record)
+              raw_record->zero = false;
             check(clEnqueueNDRangeKernel(queue, raw->kernel, 3, nullptr,
                                          global.data(), local.data(),
                                          wait ? 1 : 0, wait, &event),
                   "clEnqueueNDRangeKernel", what);
+            if (raw_record)
+              // After the kernel on the in-order queue; a failure to enqueue
+              // it is reported once the kernel has completed.
+              raw_record->read_status = clEnqueueReadBuffer(
+                  queue, raw_record->memory, CL_FALSE, 0, sizeof(Record),
+                  raw_record->host.data(), 0, nullptr, &raw_record->read);
             return event;
           },
-          std::move(keep_alive)};
+          std::move(keep_alive), std::move(completed)};
 }
 
 std::shared_ptr<DeviceInterface> create_device(const Context &) {

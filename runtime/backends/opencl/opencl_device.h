@@ -32,6 +32,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <shared_mutex>
 #include <string>
 #include <thread>
@@ -121,12 +122,39 @@ struct OclShader {
   /// How the kernel uses each argument (the IR's usage analysis).
   std::vector<ResourceUsage> usage;
   unsigned dispatch_size_parameter = 0;
+  /// With bounds checks (ShaderOption::bounds_checks): the `luisa_errors`
+  /// parameter, bound to an ErrorRecord buffer per dispatch, and the
+  /// "file:line:col" of each checked access (the record's site ids).
+  std::optional<unsigned> errors_parameter;
+  std::vector<std::string> sites;
   cl_program program = nullptr;
   cl_kernel kernel = nullptr;
   /// clSetKernelArg + clEnqueueNDRangeKernel must not interleave across
   /// threads on one cl_kernel.
   std::mutex mutex;
   ~OclShader();
+};
+
+/// The small cl_mem buffers that bounds-checked dispatches record their
+/// errors in (luisa/codegen/opencl/ABI.h, ErrorRecord): created zeroed, and
+/// reused while a dispatch leaves them zero (so no fill is needed).
+class ErrorRecordPool {
+public:
+  explicit ErrorRecordPool(cl_context context) : _context{context} {}
+  ~ErrorRecordPool();
+  ErrorRecordPool(const ErrorRecordPool &) = delete;
+  ErrorRecordPool &operator=(const ErrorRecordPool &) = delete;
+  /// A zeroed record; throws RuntimeError when it cannot be created.
+  cl_mem acquire();
+  /// Returns `memory` to the pool when it is still all zero, else releases it.
+  void release(cl_mem memory, bool zero);
+  /// Releases the pooled buffers.
+  void clear();
+
+private:
+  cl_context _context;
+  std::mutex _mutex;
+  std::vector<cl_mem> _free;
 };
 
 /// A stream: an in-order command queue and a worker thread that completes
@@ -143,6 +171,10 @@ public:
     std::string what;
     std::function<cl_event(cl_command_queue queue, const cl_event *wait)> run;
     std::vector<std::shared_ptr<void>> keep_alive;
+    /// Run by the stream's worker once the command's event completed
+    /// without error (null: nothing to do); what it throws becomes the
+    /// stream's error, rethrown by the next synchronize().
+    std::function<void()> completed;
   };
 
   /// Enqueues the commands, then the callbacks after them; throws if an
@@ -153,8 +185,13 @@ public:
 
 private:
   /// What the worker completes: a list's events and callbacks.
+  struct Pending {
+    std::string what;
+    cl_event event = nullptr;
+    std::function<void()> completed;
+  };
   struct Completion {
-    std::vector<std::pair<std::string, cl_event>> events;
+    std::vector<Pending> events;
     std::vector<std::shared_ptr<void>> keep_alive;
     std::vector<std::function<void()>> callbacks;
     /// Set once the callbacks have run; the next list waits for it.
@@ -250,6 +287,8 @@ private:
   /// (device name, options, source) -> built program (one reference held).
   std::map<std::string, cl_program> _program_cache;
   std::atomic<size_t> _programs_built{0};
+
+  std::shared_ptr<ErrorRecordPool> _error_records;
 
   mutable std::shared_mutex _mutex;
   Table<OclBuffer> _buffers;

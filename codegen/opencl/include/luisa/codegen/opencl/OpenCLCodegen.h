@@ -18,17 +18,24 @@
 //                    padding) and `uint4 desc` = (width, height, depth,
 //                    PixelStorage code of luisa/runtime/rhi/pixel.h)
 //
-// and then one last parameter `uint4 luisa_dispatch_size` = (x, y, z, 0),
-// the dispatch size. The work-group size is the kernel's block size; the
-// global size is the dispatch size rounded up to whole blocks. Kernels
-// without barriers return at once in the threads beyond the dispatch size;
-// a kernel with barriers must be dispatched over whole blocks (OpenCL 1.2
-// has no non-uniform work-groups).
+// and then `uint4 luisa_dispatch_size` = (x, y, z, 0), the dispatch size.
+// With bounds checks (CodegenOptions::boundsChecks), a kernel that accesses
+// a buffer or an image takes one more parameter, `__global uint
+// *luisa_errors`: a zeroed buffer of kErrorRecordSize uints where it records
+// its accesses out of range (ErrorRecord, luisa/codegen/opencl/ABI.h).
+//
+// The work-group size is the kernel's block size; the global size is the
+// dispatch size rounded up to whole blocks. Kernels without barriers return
+// at once in the threads beyond the dispatch size; a kernel with barriers
+// must be dispatched over whole blocks (OpenCL 1.2 has no non-uniform
+// work-groups).
 //
 //===----------------------------------------------------------------------===//
 
 #ifndef LUISA_CODEGEN_OPENCL_OPENCLCODEGEN_H
 #define LUISA_CODEGEN_OPENCL_OPENCLCODEGEN_H
+
+#include "luisa/codegen/opencl/ABI.h"
 
 #include "mlir/IR/BuiltinOps.h"
 #include "mlir/Support/LogicalResult.h"
@@ -36,7 +43,9 @@
 
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <string>
+#include <vector>
 
 namespace luisa::opencl {
 
@@ -47,6 +56,13 @@ struct CodegenOptions {
   /// that made them (comments rather than #line, so that the line numbers
   /// of a build log are those of the generated source).
   bool locationComments = true;
+  /// Check every buffer index (luisa.buffer_read, buffer_write, atomic,
+  /// atomic_cas) against the buffer's size and every texel coordinate
+  /// against the image's extent; out of range the access is skipped (a read
+  /// or an atomic gives zero) and recorded in the kernel's trailing
+  /// `luisa_errors` parameter (ErrorRecord). Off by default here; the
+  /// OpenCL backend turns it on with ShaderOption::bounds_checks.
+  bool boundsChecks = false;
 };
 
 /// One argument of a kernel, as the backend binds it.
@@ -73,8 +89,16 @@ struct KernelInfo {
   std::array<uint32_t, 3> blockSize{1, 1, 1};
   bool usesBarrier = false;
   llvm::SmallVector<ArgumentInfo> arguments;
-  /// The index of the trailing `uint4 luisa_dispatch_size` parameter.
+  /// The index of the `uint4 luisa_dispatch_size` parameter.
   unsigned dispatchSizeParameter = 0;
+  /// With bounds checks, when the kernel accesses a buffer or an image: the
+  /// index of the trailing `__global uint *luisa_errors` parameter
+  /// (ErrorRecord). None without bounds checks.
+  std::optional<unsigned> errorsParameter;
+  /// With bounds checks: the "file:line:col" of every checked access of the
+  /// module, indexed by ErrorRecord's kErrorSite ("<unknown>" for an access
+  /// without a file location).
+  std::vector<std::string> sites;
 };
 
 /// Prints `module` (which luisa-expand-math may have run on, or not) as
