@@ -46,6 +46,18 @@ constexpr Backend backends[] = {
 Context::Context(std::string_view program_path)
     : _program_path{program_path} {}
 
+Context &Context::set_option(std::string_view key, std::string_view value) {
+  _options[std::string(key)] = std::string(value);
+  return *this;
+}
+
+std::optional<std::string> Context::option(std::string_view key) const {
+  auto it = _options.find(key);
+  if (it == _options.end())
+    return std::nullopt;
+  return it->second;
+}
+
 std::vector<std::string> Context::installed_backends() {
   std::vector<std::string> names;
   for (const Backend &backend : backends)

@@ -137,6 +137,24 @@ TEST(OpenCL, DeviceSelectionRules) {
                {"no OpenCL device found"});
 }
 
+TEST(OpenCL, DeviceSelectionByContextOption) {
+  REQUIRE_OPENCL();
+  std::vector<opencl::DeviceEntry> devices = opencl::enumerate_devices();
+  ASSERT_FALSE(devices.empty());
+  // The Context option wins over the environment variable.
+  ScopedEnv env{"LUISA_OPENCL_DEVICE", "no such device anywhere"};
+  Context context;
+  context.set_option("opencl.device", "0");
+  EXPECT_EQ(context.option("opencl.device"), std::optional<std::string>{"0"});
+  Device device = context.create_device("opencl");
+  EXPECT_EQ(dynamic_cast<opencl::OclDevice *>(device.impl())->device_name(),
+            devices[0].name);
+  context.set_option("opencl.device", "quantum");
+  expect_error([&] { (void)context.create_device("opencl"); },
+               {"the Context option opencl.device='quantum' matches no OpenCL device",
+                devices[0].name});
+}
+
 TEST(OpenCL, DeviceSelectionByEnvironment) {
   REQUIRE_OPENCL();
   std::vector<opencl::DeviceEntry> devices = opencl::enumerate_devices();

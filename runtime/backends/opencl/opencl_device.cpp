@@ -3,6 +3,7 @@
 #include "opencl_device.h"
 
 #include "luisa/codegen/opencl/ABI.h"
+#include "luisa/runtime/context.h"
 #include "luisa/runtime/error.h"
 
 #include <algorithm>
@@ -222,8 +223,8 @@ std::vector<DeviceEntry> enumerate_devices() {
   return entries;
 }
 
-DeviceEntry select_device(const std::vector<DeviceEntry> &devices,
-                          const char *request) {
+DeviceEntry select_device(const std::vector<DeviceEntry> &devices, const char *request,
+                          const std::string &source) {
   if (devices.empty())
     throw RuntimeError("no OpenCL device found: no OpenCL platform reports a "
                        "device (is an ICD installed in /etc/OpenCL/vendors?)");
@@ -241,7 +242,7 @@ DeviceEntry select_device(const std::vector<DeviceEntry> &devices,
     size_t index = wanted.size() > 9 ? SIZE_MAX : std::stoul(wanted);
     if (index < devices.size())
       return devices[index];
-    throw RuntimeError("LUISA_OPENCL_DEVICE=" + wanted +
+    throw RuntimeError(source + "=" + wanted +
                        " is not a device index: there are " +
                        std::to_string(devices.size()) +
                        " OpenCL devices:" + device_list(devices));
@@ -250,7 +251,7 @@ DeviceEntry select_device(const std::vector<DeviceEntry> &devices,
   for (const DeviceEntry &entry : devices)
     if (lowercase(entry.name).find(needle) != std::string::npos)
       return entry;
-  throw RuntimeError("LUISA_OPENCL_DEVICE='" + wanted +
+  throw RuntimeError(source + "='" + wanted +
                      "' matches no OpenCL device (give an index or a part of "
                      "\"platform / device\"); the devices are:" +
                      device_list(devices));
@@ -1117,10 +1118,15 @@ OclStream::Enqueue OclDevice::prepare_dispatch(ShaderDispatchCommand &command) {
           std::move(keep_alive), std::move(completed)};
 }
 
-std::shared_ptr<DeviceInterface> create_device(const Context &) {
+std::shared_ptr<DeviceInterface> create_device(const Context &context) {
   configure_pocl_cache();
   std::vector<DeviceEntry> devices = enumerate_devices();
-  DeviceEntry entry = select_device(devices, std::getenv("LUISA_OPENCL_DEVICE"));
+  // The Context option wins over the environment variable.
+  std::optional<std::string> option = context.option("opencl.device");
+  DeviceEntry entry =
+      option ? select_device(devices, option->c_str(), "the Context option opencl.device")
+             : select_device(devices, std::getenv("LUISA_OPENCL_DEVICE"),
+                             "LUISA_OPENCL_DEVICE");
   return std::make_shared<OclDevice>(entry);
 }
 

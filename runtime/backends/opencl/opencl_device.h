@@ -77,12 +77,14 @@ struct DeviceEntry {
 /// ICD loader reports them.
 [[nodiscard]] std::vector<DeviceEntry> enumerate_devices();
 
-/// The device `LUISA_OPENCL_DEVICE` names (an index into
-/// enumerate_devices() or a case-insensitive substring of its name), else
-/// the first GPU, else the first device. Throws RuntimeError, listing the
-/// devices, when nothing matches.
+/// The device `request` names (an index into enumerate_devices() or a
+/// case-insensitive substring of its name), else the first GPU, else the
+/// first device. `source` says where the request came from (the Context
+/// option opencl.device or LUISA_OPENCL_DEVICE) in errors. Throws
+/// RuntimeError, listing the devices, when nothing matches.
 [[nodiscard]] DeviceEntry select_device(const std::vector<DeviceEntry> &devices,
-                                        const char *request);
+                                        const char *request,
+                                        const std::string &source = "LUISA_OPENCL_DEVICE");
 
 struct OclBuffer {
   cl_mem memory = nullptr;

@@ -4,6 +4,9 @@
 
 #include "luisa/runtime/device.h"
 
+#include <functional>
+#include <map>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -28,8 +31,17 @@ public:
     return _program_path;
   }
 
+  /// Sets a backend option, read when a device is created; it takes
+  /// precedence over the backend's environment variable. Options:
+  ///   "opencl.device"  the OpenCL device: an index or a case-insensitive
+  ///                    part of "platform / device" (LUISA_OPENCL_DEVICE)
+  Context &set_option(std::string_view key, std::string_view value);
+  /// The option's value, if it was set.
+  [[nodiscard]] std::optional<std::string> option(std::string_view key) const;
+
 private:
   std::string _program_path;
+  std::map<std::string, std::string, std::less<>> _options;
 };
 
 } // namespace luisa::compute
