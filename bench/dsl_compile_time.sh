@@ -21,13 +21,13 @@ cat > "$tmp/baseline.cpp" <<'CPP'
 int main() { std::cout << "baseline\n"; }
 CPP
 cp examples/gradient.cpp "$tmp/dsl.cpp"
-flags="-std=c++20 -O2 -Ifrontend-cpp/include -Icore/include -c"
+flags="-std=c++20 -O2 -Ifrontend-cpp/include -Icore/include -Iruntime/include -c"
 best() {
   local file=$1 best=
   for _ in $(seq "$runs"); do
     local start end t
     start=$(date +%s.%N)
-    "$cxx" $flags "$file" -o "$tmp/out.o"
+    "$cxx" $flags "$file" -o "$tmp/out.o" || { echo "compiling $file failed" >&2; exit 1; }
     end=$(date +%s.%N)
     t=$(echo "$end - $start" | bc)
     if [[ -z "$best" ]] || (( $(echo "$t < $best" | bc) )); then best=$t; fi
