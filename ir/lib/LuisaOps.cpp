@@ -17,6 +17,28 @@
 using namespace mlir;
 using namespace luisa::ir;
 
+bool luisa::ir::usesBarrier(Operation *function, ModuleOp module,
+                            llvm::DenseMap<Operation *, bool> &memo) {
+  if (auto it = memo.find(function); it != memo.end())
+    return it->second;
+  memo[function] = false; // no recursion in valid IR; this also stops it
+  bool result = false;
+  function->walk([&](Operation *op) {
+    if (isa<BarrierOp>(op)) {
+      result = true;
+      return WalkResult::interrupt();
+    }
+    if (auto call = dyn_cast<CallOp>(op))
+      if (Operation *callee = module.lookupSymbol(call.getCalleeAttr()))
+        if (usesBarrier(callee, module, memo)) {
+          result = true;
+          return WalkResult::interrupt();
+        }
+    return WalkResult::advance();
+  });
+  return memo[function] = result;
+}
+
 bool luisa::ir::isStructuredTerminator(Operation *op) {
   return isa<YieldOp, BreakOp, ContinueOp, ReturnOp, UnreachableOp>(op);
 }

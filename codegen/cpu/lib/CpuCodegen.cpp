@@ -74,27 +74,6 @@ ArgumentInfo::Kind argumentKind(Type type) {
   return ArgumentInfo::Kind::Value;
 }
 
-/// Whether `function` reaches a luisa.barrier, directly or through calls.
-bool usesBarrier(Operation *function, ModuleOp module,
-                 llvm::DenseMap<Operation *, bool> &memo) {
-  if (auto it = memo.find(function); it != memo.end())
-    return it->second;
-  bool result = false;
-  function->walk([&](Operation *op) {
-    if (isa<BarrierOp>(op)) {
-      result = true;
-      return WalkResult::interrupt();
-    }
-    if (auto call = dyn_cast<CallOp>(op))
-      if (Operation *callee = module.lookupSymbol(call.getCalleeAttr()))
-        if (usesBarrier(callee, module, memo)) {
-          result = true;
-          return WalkResult::interrupt();
-        }
-    return WalkResult::advance();
-  });
-  return memo[function] = result;
-}
 
 void initializeNativeTarget() {
   static std::once_flag once;

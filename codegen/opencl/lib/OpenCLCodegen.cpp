@@ -85,28 +85,6 @@ std::string functionName(Operation *function) {
   return result;
 }
 
-/// Whether `function` reaches a luisa.barrier, directly or through calls.
-bool usesBarrier(Operation *function, ModuleOp module,
-                 llvm::DenseMap<Operation *, bool> &memo) {
-  if (auto it = memo.find(function); it != memo.end())
-    return it->second;
-  memo[function] = false;
-  bool result = false;
-  function->walk([&](Operation *op) {
-    if (isa<BarrierOp>(op)) {
-      result = true;
-      return WalkResult::interrupt();
-    }
-    if (auto call = dyn_cast<CallOp>(op))
-      if (Operation *callee = module.lookupSymbol(call.getCalleeAttr()))
-        if (usesBarrier(callee, module, memo)) {
-          result = true;
-          return WalkResult::interrupt();
-        }
-    return WalkResult::advance();
-  });
-  return memo[function] = result;
-}
 
 /// "file:line:col" of the innermost file location in `loc` (as the CPU code
 /// generator names bounds-check sites), "<unknown>" without one.
@@ -462,14 +440,12 @@ std::string Emitter::constant(Attribute attr, Type type) {
   if (auto dense = dyn_cast<DenseElementsAttr>(attr)) {
     auto vector = cast<VectorType>(type);
     Type element = vector.getElementType();
-    unsigned n = vector.getNumElements();
     llvm::SmallVector<std::string> parts;
     for (Attribute a : dense.getValues<Attribute>()) {
       std::string s = scalar(a, element);
       parts.push_back(element.isInteger(1) ? (s == "true" ? "-1" : "0") : s);
     }
     return "(" + regType(type) + ")(" + llvm::join(parts, ", ") + ")";
-    (void)n;
   }
   return scalar(attr, type);
 }

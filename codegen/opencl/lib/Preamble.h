@@ -79,8 +79,10 @@ inline size_t luisa_texel_offset(uint4 d, uint3 c) {
 }
 inline float4 luisa_image_read_float(__global const uchar *p, uint4 d, uint3 c) {
   if (!luisa_texel_inside(d, c)) return (float4)(0.0f);
-  float v[4] = {0.0f, 0.0f, 0.0f, 1.0f};
   __global const uchar *t = p + luisa_texel_offset(d, c);
+  /* FLOAT4 and INT4: four 32-bit lanes, copied as bits. */
+  if (d.w == 8u || d.w == 14u) return as_float4(vload4(0, (__global const uint *)t));
+  float v[4] = {0.0f, 0.0f, 0.0f, 1.0f};
   uint n = luisa_texel_channels(d.w), kind = d.w / 3u;
   for (uint i = 0u; i < n; ++i) {
     if (kind == 0u) v[i] = (float)t[i] / 255.0f;
@@ -92,8 +94,9 @@ inline float4 luisa_image_read_float(__global const uchar *p, uint4 d, uint3 c) 
 }
 inline uint4 luisa_image_read_int(__global const uchar *p, uint4 d, uint3 c, bool is_signed) {
   if (!luisa_texel_inside(d, c)) return (uint4)(0u);
-  uint v[4] = {0u, 0u, 0u, 1u};
   __global const uchar *t = p + luisa_texel_offset(d, c);
+  if (d.w == 8u || d.w == 14u) return vload4(0, (__global const uint *)t);
+  uint v[4] = {0u, 0u, 0u, 1u};
   uint n = luisa_texel_channels(d.w), kind = d.w / 3u;
   for (uint i = 0u; i < n; ++i) {
     if (kind == 0u) v[i] = is_signed ? (uint)(int)(char)t[i] : (uint)t[i];
@@ -105,8 +108,9 @@ inline uint4 luisa_image_read_int(__global const uchar *p, uint4 d, uint3 c, boo
 }
 inline void luisa_image_write_float(__global uchar *p, uint4 d, uint3 c, float4 x) {
   if (!luisa_texel_inside(d, c)) return;
-  float v[4] = {x.s0, x.s1, x.s2, x.s3};
   __global uchar *t = p + luisa_texel_offset(d, c);
+  if (d.w == 8u || d.w == 14u) { vstore4(as_uint4(x), 0, (__global uint *)t); return; }
+  float v[4] = {x.s0, x.s1, x.s2, x.s3};
   uint n = luisa_texel_channels(d.w), kind = d.w / 3u;
   for (uint i = 0u; i < n; ++i) {
     float f = isnan(v[i]) ? 0.0f : clamp(v[i], 0.0f, 1.0f);
@@ -118,8 +122,9 @@ inline void luisa_image_write_float(__global uchar *p, uint4 d, uint3 c, float4 
 }
 inline void luisa_image_write_int(__global uchar *p, uint4 d, uint3 c, uint4 x) {
   if (!luisa_texel_inside(d, c)) return;
-  uint v[4] = {x.s0, x.s1, x.s2, x.s3};
   __global uchar *t = p + luisa_texel_offset(d, c);
+  if (d.w == 8u || d.w == 14u) { vstore4(x, 0, (__global uint *)t); return; }
+  uint v[4] = {x.s0, x.s1, x.s2, x.s3};
   uint n = luisa_texel_channels(d.w), kind = d.w / 3u;
   for (uint i = 0u; i < n; ++i) {
     if (kind == 0u) t[i] = (uchar)v[i];

@@ -17,6 +17,9 @@
 #include "luisa/ir/LuisaDialect.h"
 #include "luisa/ir/LuisaTypes.h"
 
+#include "mlir/IR/BuiltinOps.h"
+#include "llvm/ADT/DenseMap.h"
+
 #define GET_OP_CLASSES
 #include "luisa/ir/LuisaOps.h.inc"
 
@@ -25,6 +28,12 @@ namespace luisa::ir {
 /// True for the ops that end a block of structured control flow or a
 /// function body: yield, break, continue, return and unreachable.
 bool isStructuredTerminator(mlir::Operation *op);
+
+/// Whether the kernel or callable `function` reaches a luisa.barrier,
+/// directly or through the callables it calls (looked up in `module`);
+/// `memo` caches the answers across queries.
+bool usesBarrier(mlir::Operation *function, mlir::ModuleOp module,
+                 llvm::DenseMap<mlir::Operation *, bool> &memo);
 
 } // namespace luisa::ir
 
