@@ -5,6 +5,7 @@
 add_library(LuisaRuntimeCore
   src/command.cpp
   src/shader.cpp
+  src/shader_cache.cpp
   src/stream.cpp
 )
 target_include_directories(LuisaRuntimeCore PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -32,6 +32,7 @@ config.substitutions.append(("%utils", os.path.join(config.luisa_src_root, "test
 
 # PoCL's kernel cache goes under the build directory, never into $HOME.
 config.environment["POCL_CACHE_DIR"] = os.path.join(config.luisa_obj_root, "pocl-cache")
+config.environment["LUISA_CACHE_DIR"] = os.path.join(config.luisa_obj_root, "luisa-cache")
 # The `opencl` feature: luisa-opencl-build was built and finds a device that
 # builds a trivial kernel. Tests that need it say `REQUIRES: opencl`.
 opencl_build = os.path.join(config.luisa_tools_dir, "luisa-opencl-build")

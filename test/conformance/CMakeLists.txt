@@ -30,8 +30,9 @@ foreach(backend cpu opencl vulkan)
     SKIP_REGULAR_EXPRESSION "SKIPPED: backend")
 endforeach()
 # PoCL would otherwise write its kernel cache under ~/.cache/pocl.
+# and Luisa's shader cache under ~/.cache/luisa: both go under the build.
 set_tests_properties(conformance.opencl PROPERTIES
-  ENVIRONMENT "POCL_CACHE_DIR=${CMAKE_BINARY_DIR}/pocl-cache")
+  ENVIRONMENT "POCL_CACHE_DIR=${CMAKE_BINARY_DIR}/pocl-cache;LUISA_CACHE_DIR=${CMAKE_BINARY_DIR}/luisa-cache")
 
 # The differential test of the IR passes (docs/passes.md): the whole suite
 # passes with the default pipeline (the entries above), with no pass, with
@@ -57,6 +58,6 @@ foreach(backend cpu opencl)
     set_tests_properties(conformance.${backend}.pipeline.${label} PROPERTIES
       LABELS "conformance;passes"
       SKIP_REGULAR_EXPRESSION "SKIPPED: backend"
-      ENVIRONMENT "LUISA_PIPELINE=${pipeline};POCL_CACHE_DIR=${CMAKE_BINARY_DIR}/pocl-cache")
+      ENVIRONMENT "LUISA_PIPELINE=${pipeline};POCL_CACHE_DIR=${CMAKE_BINARY_DIR}/pocl-cache;LUISA_CACHE_DIR=${CMAKE_BINARY_DIR}/luisa-cache")
   endforeach()
 endforeach()

@@ -12,7 +12,7 @@ add_executable(luisa-dsl-unittests DSLRecordingTest.cpp)
 target_link_libraries(luisa-dsl-unittests PRIVATE LuisaDSL luisa_compile_options GTest::gtest_main)
 gtest_discover_tests(luisa-dsl-unittests PROPERTIES LABELS unit)
 
-add_executable(luisa-runtime-unittests RuntimeTest.cpp)
+add_executable(luisa-runtime-unittests RuntimeTest.cpp ShaderCacheTest.cpp)
 target_link_libraries(luisa-runtime-unittests PRIVATE
   LuisaDSL LuisaRuntime luisa_compile_options GTest::gtest_main)
 gtest_discover_tests(luisa-runtime-unittests PROPERTIES LABELS unit)
@@ -28,5 +28,5 @@ if(TARGET LuisaBackendOpenCL)
   gtest_discover_tests(luisa-opencl-unittests PROPERTIES
     LABELS unit
     SKIP_REGULAR_EXPRESSION "SKIPPED: backend opencl"
-    ENVIRONMENT "POCL_CACHE_DIR=${CMAKE_BINARY_DIR}/pocl-cache")
+    ENVIRONMENT "POCL_CACHE_DIR=${CMAKE_BINARY_DIR}/pocl-cache;LUISA_CACHE_DIR=${CMAKE_BINARY_DIR}/luisa-cache")
 endif()

@@ -811,3 +811,59 @@ TEST(OpenCL, BoundsChecksCanBeTurnedOff) {
     ASSERT_EQ(v, 7u);
   stream << checked(buffer).dispatch(256) << synchronize();
 }
+
+TEST(OpenCL, ProgramBinariesAreKeptInTheShaderCache) {
+  REQUIRE_OPENCL();
+  std::filesystem::path dir = std::filesystem::temp_directory_path() /
+                              ("luisa-opencl-cache-test-" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  ScopedEnv env{"LUISA_CACHE_DIR", dir.c_str()};
+  Kernel1D kernel = [](BufferFloat b, Float k) {
+    b.write(dispatch_id().x, b.read(dispatch_id().x) * k + 2.f);
+  };
+  auto run = [&](Device &device) {
+    auto shader = device.compile(kernel);
+    Stream stream = device.create_stream();
+    Buffer<float> b = device.create_buffer<float>(4);
+    std::vector<float> got(4, 1.f);
+    stream << b.copy_from(got.data()) << shader(b, 3.f).dispatch(4) << b.copy_to(got.data())
+           << synchronize();
+    for (float v : got)
+      EXPECT_EQ(v, 5.f);
+  };
+  Context context;
+  {
+    // Cold: built from source, the binary stored.
+    Device device = context.create_device("opencl");
+    run(device);
+    auto *ocl = dynamic_cast<opencl::OclDevice *>(device.impl());
+    EXPECT_EQ(ocl->programs_loaded(), 0u);
+    EXPECT_EQ(ocl->disk_cache().directory(), dir / "opencl");
+  }
+  size_t entries = 0;
+  for (const auto &item : std::filesystem::directory_iterator(dir / "opencl"))
+    entries += item.path().extension() == ".bin";
+  EXPECT_EQ(entries, 1u);
+  {
+    // Warm: a new device (as a new process would) loads the binary.
+    Device device = context.create_device("opencl");
+    run(device);
+    EXPECT_EQ(dynamic_cast<opencl::OclDevice *>(device.impl())->programs_loaded(), 1u);
+  }
+  // A damaged entry is detected, rebuilt from source and replaced.
+  for (const auto &item : std::filesystem::directory_iterator(dir / "opencl"))
+    std::filesystem::resize_file(item.path(), 64);
+  {
+    Device device = context.create_device("opencl");
+    run(device);
+    auto *ocl = dynamic_cast<opencl::OclDevice *>(device.impl());
+    EXPECT_EQ(ocl->programs_loaded(), 0u);
+    EXPECT_EQ(ocl->disk_cache().corrupted(), 1u);
+  }
+  {
+    Device device = context.create_device("opencl");
+    run(device);
+    EXPECT_EQ(dynamic_cast<opencl::OclDevice *>(device.impl())->programs_loaded(), 1u);
+  }
+  std::filesystem::remove_all(dir);
+}

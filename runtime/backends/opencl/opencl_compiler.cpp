@@ -179,6 +179,33 @@ cl_program OclDevice::build_program(const std::string &source,
     }
   }
   std::string what = "cannot compile kernel " + kernel_name + " for opencl";
+  // The program binary from an earlier build, in this or another process.
+  std::string disk_key =
+      ShaderCache::key({"opencl-program", _name, _driver_version, options, source});
+  if (std::optional<std::string> binary = _disk_cache->load(disk_key)) {
+    const auto *bits = reinterpret_cast<const unsigned char *>(binary->data());
+    size_t size = binary->size();
+    cl_int binary_status = CL_SUCCESS, status = CL_SUCCESS;
+    cl_program cached = clCreateProgramWithBinary(_context, 1, &_device, &size, &bits,
+                                                  &binary_status, &status);
+    if (status == CL_SUCCESS && binary_status == CL_SUCCESS &&
+        clBuildProgram(cached, 1, &_device, options.c_str(), nullptr, nullptr) ==
+            CL_SUCCESS) {
+      ++_programs_built;
+      ++_programs_loaded;
+      std::lock_guard lock{_cache_mutex};
+      auto [it, inserted] = _program_cache.emplace(key, cached);
+      if (!inserted) {
+        clReleaseProgram(cached);
+        cached = it->second;
+      }
+      clRetainProgram(cached);
+      return cached;
+    }
+    // A binary the driver no longer takes: build from source and replace it.
+    if (cached)
+      clReleaseProgram(cached);
+  }
   const char *text = source.c_str();
   size_t length = source.size();
   cl_int status = CL_SUCCESS;
@@ -204,6 +231,16 @@ cl_program OclDevice::build_program(const std::string &source,
                        options + "\"); " + describe_build_log(log, source));
   }
   ++_programs_built;
+  size_t binary_size = 0;
+  if (clGetProgramInfo(program, CL_PROGRAM_BINARY_SIZES, sizeof(binary_size),
+                       &binary_size, nullptr) == CL_SUCCESS &&
+      binary_size > 0) {
+    std::string binary(binary_size, '\0');
+    auto *bits = reinterpret_cast<unsigned char *>(binary.data());
+    if (clGetProgramInfo(program, CL_PROGRAM_BINARIES, sizeof(bits), &bits, nullptr) ==
+        CL_SUCCESS)
+      _disk_cache->store(disk_key, binary);
+  }
   std::lock_guard lock{_cache_mutex};
   auto [it, inserted] = _program_cache.emplace(key, program);
   if (!inserted) {

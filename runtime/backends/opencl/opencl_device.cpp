@@ -503,6 +503,9 @@ OclDevice::OclDevice(const DeviceEntry &entry)
     check(status, "clCreateCommandQueue", "opening the OpenCL device " + _name);
   }
   _error_records = std::make_shared<ErrorRecordPool>(_context);
+  _driver_version = device_string(_device, CL_DRIVER_VERSION) + " / " +
+                    device_string(_device, CL_DEVICE_VERSION);
+  _disk_cache = std::make_unique<ShaderCache>(ShaderCache::default_directory() / "opencl");
   _max_work_group_size =
       device_value<size_t>(_device, CL_DEVICE_MAX_WORK_GROUP_SIZE);
   _local_memory_size = device_value<cl_ulong>(_device, CL_DEVICE_LOCAL_MEM_SIZE);

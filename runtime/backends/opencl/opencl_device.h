@@ -22,6 +22,7 @@
 #include <CL/cl.h>
 
 #include "luisa/runtime/rhi/device_interface.h"
+#include "luisa/runtime/shader_cache.h"
 
 #include <array>
 #include <atomic>
@@ -254,7 +255,12 @@ public:
   cl_program build_program(const std::string &source,
                            const std::string &options,
                            const std::string &kernel_name);
-  /// How many programs clBuildProgram built (not served from the cache).
+  /// How many programs loaded from the on-disk cache (counted in
+  /// programs_built too).
+  [[nodiscard]] size_t programs_loaded() const noexcept { return _programs_loaded.load(); }
+  [[nodiscard]] const ShaderCache &disk_cache() const noexcept { return *_disk_cache; }
+  /// How many programs were built, from source or from a cached binary
+  /// (not served from the in-memory cache).
   [[nodiscard]] size_t programs_built() const noexcept {
     return _programs_built.load();
   }
@@ -289,6 +295,11 @@ private:
   /// (device name, options, source) -> built program (one reference held).
   std::map<std::string, cl_program> _program_cache;
   std::atomic<size_t> _programs_built{0};
+  std::atomic<size_t> _programs_loaded{0};
+  /// Program binaries on disk (ShaderCache::default_directory()/opencl),
+  /// keyed by device, driver version, build options and source.
+  std::unique_ptr<ShaderCache> _disk_cache;
+  std::string _driver_version;
 
   std::shared_ptr<ErrorRecordPool> _error_records;
 
