@@ -10,6 +10,8 @@ build=${1:-build}
 repetitions=${2:-5}
 cmake --build "$build" --target luisa-bench-passes
 mkdir -p bench/results "$build/pocl-cache"
+# Compile times are of cold compiles: no Luisa shader cache.
+export LUISA_SHADER_CACHE=off
 export POCL_CACHE_DIR=${POCL_CACHE_DIR:-$PWD/$build/pocl-cache}
 out=bench/results/passes-$(date +%Y%m%d).txt
 {

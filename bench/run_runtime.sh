@@ -18,6 +18,8 @@ if [[ ${#backends[@]} -eq 0 ]]; then
 fi
 cmake --build "$build" --target luisa-bench-runtime
 mkdir -p bench/results "$build/pocl-cache"
+# Compile times are of cold compiles: no Luisa shader cache.
+export LUISA_SHADER_CACHE=off
 export POCL_CACHE_DIR=${POCL_CACHE_DIR:-$PWD/$build/pocl-cache}
 out=bench/results/runtime-$(date +%Y%m%d).txt
 tmp=$(mktemp -d)

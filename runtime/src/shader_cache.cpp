@@ -46,6 +46,11 @@ std::filesystem::path ShaderCache::default_directory() {
 
 ShaderCache::ShaderCache(std::filesystem::path directory, uint64_t max_bytes)
     : _directory{std::move(directory)}, _max_bytes{max_bytes} {
+  const char *setting = std::getenv("LUISA_SHADER_CACHE");
+  std::string_view value = setting ? setting : "";
+  _enabled = !(value == "0" || value == "off" || value == "OFF");
+  if (!_enabled)
+    return;
   std::error_code error;
   std::filesystem::create_directories(_directory, error);
 }
@@ -66,6 +71,10 @@ std::string ShaderCache::key(std::initializer_list<std::string_view> parts) {
 }
 
 std::optional<std::string> ShaderCache::load(const std::string &key) {
+  if (!_enabled) {
+    ++_misses;
+    return std::nullopt;
+  }
   std::filesystem::path path = _directory / (key + ".bin");
   std::ifstream file(path, std::ios::binary);
   if (!file) {
@@ -99,6 +108,8 @@ std::optional<std::string> ShaderCache::load(const std::string &key) {
 }
 
 void ShaderCache::store(const std::string &key, std::string_view data) {
+  if (!_enabled)
+    return;
   std::filesystem::path path = _directory / (key + ".bin");
   std::filesystem::path temporary =
       _directory / (key + ".tmp." + std::to_string(::getpid()) + "." +

@@ -27,7 +27,8 @@ foreach(backend cpu opencl vulkan)
     COMMAND luisa-conformance --backend=${backend})
   set_tests_properties(conformance.${backend} PROPERTIES
     LABELS conformance
-    SKIP_REGULAR_EXPRESSION "SKIPPED: backend")
+    SKIP_REGULAR_EXPRESSION "SKIPPED: backend"
+    ENVIRONMENT "LUISA_CACHE_DIR=${CMAKE_BINARY_DIR}/luisa-cache")
 endforeach()
 # PoCL would otherwise write its kernel cache under ~/.cache/pocl.
 # and Luisa's shader cache under ~/.cache/luisa: both go under the build.

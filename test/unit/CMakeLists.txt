@@ -15,7 +15,8 @@ gtest_discover_tests(luisa-dsl-unittests PROPERTIES LABELS unit)
 add_executable(luisa-runtime-unittests RuntimeTest.cpp ShaderCacheTest.cpp)
 target_link_libraries(luisa-runtime-unittests PRIVATE
   LuisaDSL LuisaRuntime luisa_compile_options GTest::gtest_main)
-gtest_discover_tests(luisa-runtime-unittests PROPERTIES LABELS unit)
+gtest_discover_tests(luisa-runtime-unittests PROPERTIES LABELS unit
+  ENVIRONMENT "LUISA_CACHE_DIR=${CMAKE_BINARY_DIR}/luisa-cache")
 
 # The OpenCL backend, when the build has it (skipped at run time when the
 # machine has no OpenCL device).

@@ -12,6 +12,8 @@
 #include <gtest/gtest.h>
 
 #include <cstdlib>
+#include <filesystem>
+#include <unistd.h>
 #include <numeric>
 #include <string>
 #include <vector>
@@ -327,4 +329,58 @@ TEST(Runtime, ShadersSpecializeToTheHostsTagSets) {
   option.pipeline = "no-such-pass";
   expect_error([&] { (void)device.compile(k, option); },
                {"kernel @kernel_", "unknown pass pipeline 'no-such-pass'"});
+}
+
+TEST(Runtime, ObjectCodeIsKeptInTheShaderCache) {
+  std::filesystem::path dir = std::filesystem::temp_directory_path() /
+                              ("luisa-cpu-cache-test-" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  const char *previous = std::getenv("LUISA_CACHE_DIR");
+  std::string saved = previous ? previous : "";
+  setenv("LUISA_CACHE_DIR", dir.c_str(), 1);
+  Kernel1D kernel = [](BufferFloat b, Float k) {
+    b.write(dispatch_id().x, sqrt(b.read(dispatch_id().x)) * k);
+  };
+  auto run = [&](Device &device) {
+    auto shader = device.compile(kernel);
+    Stream stream = device.create_stream();
+    std::vector<float> data{4.f, 9.f, 16.f, 25.f};
+    Buffer<float> b = device.create_buffer<float>(4);
+    stream << b.copy_from(data.data()) << shader(b, 2.f).dispatch(4)
+           << b.copy_to(data.data()) << synchronize();
+    EXPECT_EQ(data, (std::vector<float>{4.f, 6.f, 8.f, 10.f}));
+  };
+  Context context;
+  auto statistic = [](Device &device, const std::string &name) {
+    for (const auto &[key, value] : device.impl()->statistics())
+      if (key == name)
+        return value;
+    ADD_FAILURE() << "no statistic " << name;
+    return uint64_t{0};
+  };
+  auto objects_loaded = [&](Device &device) { return statistic(device, "shader_cache.loaded"); };
+  {
+    Device device = context.create_device("cpu"); // cold
+    run(device);
+    EXPECT_EQ(objects_loaded(device), 0u);
+  }
+  {
+    Device device = context.create_device("cpu"); // warm, as a new process
+    run(device);
+    EXPECT_EQ(objects_loaded(device), 1u);
+  }
+  // A damaged entry is rebuilt.
+  for (const auto &item : std::filesystem::directory_iterator(dir / "cpu"))
+    std::filesystem::resize_file(item.path(), 100);
+  {
+    Device device = context.create_device("cpu");
+    run(device);
+    EXPECT_EQ(objects_loaded(device), 0u);
+    EXPECT_EQ(statistic(device, "shader_cache.corrupted"), 1u);
+  }
+  if (previous)
+    setenv("LUISA_CACHE_DIR", saved.c_str(), 1);
+  else
+    unsetenv("LUISA_CACHE_DIR");
+  std::filesystem::remove_all(dir);
 }

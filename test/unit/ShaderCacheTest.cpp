@@ -133,3 +133,19 @@ TEST(ShaderCache, ConcurrentWritersNeverLeaveAPartialEntry) {
   EXPECT_TRUE(cache.load(key));
   EXPECT_EQ(cache.corrupted(), 0u);
 }
+
+TEST(ShaderCache, CanBeTurnedOff) {
+  TemporaryDirectory dir;
+  std::string key = ShaderCache::key({"off"});
+  setenv("LUISA_SHADER_CACHE", "off", 1);
+  {
+    ShaderCache cache{dir.path};
+    cache.store(key, "data");
+    EXPECT_FALSE(cache.load(key));
+  }
+  unsetenv("LUISA_SHADER_CACHE");
+  ShaderCache cache{dir.path};
+  EXPECT_FALSE(cache.load(key)); // nothing was written
+  cache.store(key, "data");
+  EXPECT_EQ(cache.load(key), "data");
+}

@@ -12,9 +12,14 @@
 
 #include "mlir/IR/Diagnostics.h"
 #include "mlir/IR/MLIRContext.h"
+#include "mlir/IR/OperationSupport.h"
 #include "mlir/Pass/PassManager.h"
 
+#include "llvm/Config/llvm-config.h"
 #include "llvm/ExecutionEngine/Orc/ExecutionUtils.h"
+#include "llvm/IR/LegacyPassManager.h"
+#include "llvm/Support/raw_ostream.h"
+#include "llvm/Target/TargetMachine.h"
 #include "llvm/ExecutionEngine/Orc/JITTargetMachineBuilder.h"
 #include "llvm/ExecutionEngine/Orc/LLJIT.h"
 #include "llvm/ExecutionEngine/Orc/ThreadSafeModule.h"
@@ -73,7 +78,8 @@ std::vector<luisa::ir::TagSet> to_tag_sets(const ShaderOption &option) {
 
 } // namespace
 
-CpuDevice::CpuDevice() = default;
+CpuDevice::CpuDevice()
+    : _disk_cache{std::make_unique<ShaderCache>(ShaderCache::default_directory() / "cpu")} {}
 
 CpuDevice::~CpuDevice() noexcept {
   // Streams first: their workers may still run kernels of the shaders; then
@@ -140,25 +146,22 @@ ResourceCreationInfo CpuDevice::create_shader(const ShaderModule &module,
                                   : ResourceUsage::NONE);
   }
 
-  luisa::cpu::CodegenOptions options;
-  options.fastMath = option.fast_math;
-  options.optLevel = std::min<uint32_t>(option.opt_level, 3);
-  options.boundsChecks = option.bounds_checks;
-  auto llvm_context = std::make_unique<llvm::LLVMContext>();
-  std::unique_ptr<llvm::Module> llvm_module =
-      luisa::cpu::translateToLLVMIR(*ir, *llvm_context, options);
-  if (!llvm_module)
-    throw RuntimeError("cannot compile kernel " + shader->display_name +
-                       " for the cpu:" + diagnostics);
-  luisa::cpu::optimizeModule(*llvm_module, options.optLevel, nullptr);
-
   std::lock_guard lock{_jit_mutex};
   if (!_jit) {
+    llvm::InitializeNativeTarget();
+    llvm::InitializeNativeTargetAsmPrinter();
     auto target = llvm::orc::JITTargetMachineBuilder::detectHost();
     if (!target)
       throw RuntimeError("cannot target the host CPU: " +
                          to_string(target.takeError()));
     target->setCodeGenOptLevel(llvm::CodeGenOptLevel::Aggressive);
+    _target_description = target->getTargetTriple().str() + " " + target->getCPU() +
+                          " " + target->getFeatures().getString();
+    auto machine = target->createTargetMachine();
+    if (!machine)
+      throw RuntimeError("cannot target the host CPU: " +
+                         to_string(machine.takeError()));
+    _target_machine = std::move(*machine);
     auto jit = llvm::orc::LLJITBuilder()
                    .setJITTargetMachineBuilder(std::move(*target))
                    .create();
@@ -166,6 +169,52 @@ ResourceCreationInfo CpuDevice::create_shader(const ShaderModule &module,
       throw RuntimeError("cannot create the JIT: " + to_string(jit.takeError()));
     _jit = std::move(*jit);
   }
+
+  // The object code, from the shader cache or compiled now: the IR after
+  // the pipeline (printed with its locations), the options, the LLVM
+  // version and the host CPU decide it.
+  luisa::cpu::CodegenOptions options;
+  options.fastMath = option.fast_math;
+  options.optLevel = std::min<uint32_t>(option.opt_level, 3);
+  options.boundsChecks = option.bounds_checks;
+  std::string ir_text;
+  {
+    llvm::raw_string_ostream os(ir_text);
+    mlir::OpPrintingFlags flags;
+    flags.enableDebugInfo();
+    ir->print(os, flags);
+  }
+  std::string cache_key = ShaderCache::key(
+      {"cpu-object", LLVM_VERSION_STRING, _target_description,
+       std::to_string(options.fastMath) + std::to_string(options.optLevel) +
+           std::to_string(options.boundsChecks),
+       ir_text});
+  std::optional<std::string> object = _disk_cache->load(cache_key);
+  if (object) {
+    ++_objects_loaded;
+  } else {
+    auto llvm_context = std::make_unique<llvm::LLVMContext>();
+    std::unique_ptr<llvm::Module> llvm_module =
+        luisa::cpu::translateToLLVMIR(*ir, *llvm_context, options);
+    if (!llvm_module)
+      throw RuntimeError("cannot compile kernel " + shader->display_name +
+                         " for the cpu:" + diagnostics);
+    llvm_module->setDataLayout(_target_machine->createDataLayout());
+    llvm_module->setTargetTriple(_target_machine->getTargetTriple().str());
+    luisa::cpu::optimizeModule(*llvm_module, options.optLevel, _target_machine.get());
+    llvm::SmallVector<char, 0> buffer;
+    {
+      llvm::raw_svector_ostream os(buffer);
+      llvm::legacy::PassManager emit;
+      if (_target_machine->addPassesToEmitFile(emit, os, nullptr,
+                                               llvm::CodeGenFileType::ObjectFile))
+        throw RuntimeError(where + ": the host target cannot emit object code");
+      emit.run(*llvm_module);
+    }
+    object = std::string(buffer.begin(), buffer.end());
+    _disk_cache->store(cache_key, *object);
+  }
+
   // One library per shader: kernels of different shaders may share names.
   auto library = _jit->createJITDylib("shader" + std::to_string(_library_counter++));
   if (!library)
@@ -179,9 +228,8 @@ ResourceCreationInfo CpuDevice::create_shader(const ShaderModule &module,
   if (!process)
     throw RuntimeError(where + ": " + to_string(process.takeError()));
   dylib.addGenerator(std::move(*process));
-  if (auto error = _jit->addIRModule(
-          dylib, llvm::orc::ThreadSafeModule(std::move(llvm_module),
-                                             std::move(llvm_context))))
+  if (auto error = _jit->addObjectFile(
+          dylib, llvm::MemoryBuffer::getMemBufferCopy(*object, module.kernel_symbol)))
     throw RuntimeError(where + ": " + to_string(std::move(error)));
   auto entry = _jit->lookup(dylib, shader->info.entrySymbol);
   if (!entry)

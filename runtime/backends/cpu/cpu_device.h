@@ -14,6 +14,7 @@
 #include "luisa/codegen/cpu/ABI.h"
 #include "luisa/codegen/cpu/CpuCodegen.h"
 #include "luisa/runtime/rhi/device_interface.h"
+#include "luisa/runtime/shader_cache.h"
 
 #include <atomic>
 #include <condition_variable>
@@ -27,6 +28,10 @@
 #include <thread>
 #include <unordered_map>
 #include <vector>
+
+namespace llvm {
+class TargetMachine;
+} // namespace llvm
 
 namespace llvm::orc {
 class LLJIT;
@@ -125,6 +130,12 @@ public:
                                      const ShaderOption &option) override;
   void destroy_shader(uint64_t handle) noexcept override;
   std::vector<ResourceUsage> shader_argument_usage(uint64_t handle) const override;
+  /// "shader_cache.loaded" (shaders whose object code came from the
+  /// on-disk cache), "shader_cache.corrupted" (damaged entries rebuilt).
+  std::vector<std::pair<std::string, uint64_t>> statistics() const override {
+    return {{"shader_cache.loaded", _objects_loaded.load()},
+            {"shader_cache.corrupted", _disk_cache->corrupted()}};
+  }
 
 private:
   template <typename T>
@@ -141,7 +152,12 @@ private:
   // Declared before the tables: shaders release their code from it.
   std::mutex _jit_mutex;
   std::unique_ptr<llvm::orc::LLJIT> _jit;
+  std::unique_ptr<llvm::TargetMachine> _target_machine;
+  std::string _target_description;
   uint64_t _library_counter = 0;
+  /// Object code of compiled kernels (ShaderCache::default_directory()/cpu).
+  std::unique_ptr<ShaderCache> _disk_cache;
+  std::atomic<uint64_t> _objects_loaded{0};
 
   mutable std::shared_mutex _mutex;
   Table<CpuBuffer> _buffers;

@@ -259,6 +259,10 @@ public:
   /// programs_built too).
   [[nodiscard]] size_t programs_loaded() const noexcept { return _programs_loaded.load(); }
   [[nodiscard]] const ShaderCache &disk_cache() const noexcept { return *_disk_cache; }
+  std::vector<std::pair<std::string, uint64_t>> statistics() const override {
+    return {{"shader_cache.loaded", _programs_loaded.load()},
+            {"shader_cache.corrupted", _disk_cache->corrupted()}};
+  }
   /// How many programs were built, from source or from a cached binary
   /// (not served from the in-memory cache).
   [[nodiscard]] size_t programs_built() const noexcept {

@@ -29,6 +29,8 @@ public:
   [[nodiscard]] static std::filesystem::path default_directory();
 
   /// A cache in `directory` (created when missing) of at most `max_bytes`.
+  /// LUISA_SHADER_CACHE=off (or 0) turns every cache off: loads miss and
+  /// stores do nothing (what benchmarks of cold compiles set).
   explicit ShaderCache(std::filesystem::path directory,
                        uint64_t max_bytes = uint64_t{1} << 30);
 
@@ -55,6 +57,7 @@ private:
 
   std::filesystem::path _directory;
   uint64_t _max_bytes;
+  bool _enabled = true;
   std::atomic<uint64_t> _hits{0}, _misses{0}, _corrupted{0};
   std::atomic<uint64_t> _temporaries{0};
 };

@@ -16,6 +16,7 @@
 #include <cstdint>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 namespace luisa::compute {
@@ -117,6 +118,12 @@ public:
   [[nodiscard]] virtual std::vector<ResourceUsage>
   shader_argument_usage(uint64_t shader) const {
     (void)shader;
+    return {};
+  }
+  /// Counters a backend keeps (e.g. "shader_cache.loaded": shaders whose
+  /// compiled code came from the on-disk shader cache), for tests and
+  /// tools; empty when it keeps none.
+  [[nodiscard]] virtual std::vector<std::pair<std::string, uint64_t>> statistics() const {
     return {};
   }
   virtual void destroy_shader(uint64_t handle) noexcept = 0;
