@@ -3,6 +3,7 @@
 #include "luisa/runtime/shader_cache.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
@@ -111,9 +112,12 @@ void ShaderCache::store(const std::string &key, std::string_view data) {
   if (!_enabled)
     return;
   std::filesystem::path path = _directory / (key + ".bin");
+  // Unique in the process (every instance shares the counter) and across
+  // processes (the pid): concurrent writers never share a temporary file.
+  static std::atomic<uint64_t> temporaries{0};
   std::filesystem::path temporary =
       _directory / (key + ".tmp." + std::to_string(::getpid()) + "." +
-                    std::to_string(_temporaries.fetch_add(1)));
+                    std::to_string(temporaries.fetch_add(1)));
   Header header{};
   std::memcpy(header.magic, kMagic, sizeof(kMagic));
   header.size = data.size();

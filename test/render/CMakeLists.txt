@@ -3,4 +3,4 @@ include(GoogleTest)
 add_executable(luisa-render-tests RenderTest.cpp)
 target_link_libraries(luisa-render-tests PRIVATE LuisaRender luisa_compile_options GTest::gtest_main)
 gtest_discover_tests(luisa-render-tests PROPERTIES LABELS render
-  ENVIRONMENT "POCL_CACHE_DIR=${CMAKE_BINARY_DIR}/pocl-cache;LUISA_CACHE_DIR=${CMAKE_BINARY_DIR}/luisa-cache")
+  ENVIRONMENT "LUISA_CACHE_DIR=${CMAKE_BINARY_DIR}/luisa-cache")

@@ -29,5 +29,7 @@ if(TARGET LuisaBackendOpenCL)
   gtest_discover_tests(luisa-opencl-unittests PROPERTIES
     LABELS unit
     SKIP_REGULAR_EXPRESSION "SKIPPED: backend opencl"
-    ENVIRONMENT "POCL_CACHE_DIR=${CMAKE_BINARY_DIR}/pocl-cache;LUISA_CACHE_DIR=${CMAKE_BINARY_DIR}/luisa-cache")
+    # One variable only (a list would split the PROPERTIES pairs); PoCL's cache
+    # follows it (LUISA_CACHE_DIR/pocl).
+    ENVIRONMENT "LUISA_CACHE_DIR=${CMAKE_BINARY_DIR}/luisa-cache")
 endif()

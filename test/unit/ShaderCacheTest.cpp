@@ -116,7 +116,7 @@ TEST(ShaderCache, ConcurrentWritersNeverLeaveAPartialEntry) {
   std::vector<std::thread> writers;
   for (int t = 0; t < 4; ++t)
     writers.emplace_back([&, t] {
-      ShaderCache cache{dir.path};
+      ShaderCache cache{dir.path}; // one instance per thread, as per device
       for (int i = 0; i < 50; ++i) {
         cache.store(key, std::string(20000 + t, char('a' + t)));
         if (std::optional<std::string> got = cache.load(key)) {
@@ -126,6 +126,7 @@ TEST(ShaderCache, ConcurrentWritersNeverLeaveAPartialEntry) {
           ASSERT_EQ(got->size(), 20000u + size_t(got->front() - 'a'));
         }
       }
+      EXPECT_EQ(cache.corrupted(), 0u);
     });
   for (std::thread &w : writers)
     w.join();

@@ -59,7 +59,6 @@ private:
   uint64_t _max_bytes;
   bool _enabled = true;
   std::atomic<uint64_t> _hits{0}, _misses{0}, _corrupted{0};
-  std::atomic<uint64_t> _temporaries{0};
 };
 
 } // namespace luisa::compute
