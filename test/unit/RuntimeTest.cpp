@@ -384,3 +384,17 @@ TEST(Runtime, ObjectCodeIsKeptInTheShaderCache) {
     unsetenv("LUISA_CACHE_DIR");
   std::filesystem::remove_all(dir);
 }
+
+TEST(Runtime, OutOfRangeCapturedAccessesSaySo) {
+  Device &device = cpu();
+  Stream stream = device.create_stream();
+  Buffer<int> small = device.create_buffer<int>(4);
+  Kernel1D k = [&](BufferInt declared) {
+    declared.write(0u, 1);
+    small->write(dispatch_id().x, 7);
+  };
+  auto shader = device.compile(k);
+  Buffer<int> other = device.create_buffer<int>(1);
+  expect_error([&] { stream << shader(other).dispatch(8) << synchronize(); },
+               {"is out of bounds of argument #1 (a captured resource, a buffer) of 4 elements"});
+}

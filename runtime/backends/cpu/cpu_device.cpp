@@ -86,6 +86,7 @@ std::string DispatchState::describe_argument(const void *descriptor) const {
   for (size_t i = 0; i < shader->info.arguments.size(); ++i)
     if (int64_t(shader->info.arguments[i].offset) == offset)
       return "argument #" + std::to_string(i) + " (" +
+             (i < captured.size() && captured[i] ? "a captured resource, " : "") +
              kind_name(shader->info.arguments[i].kind) + ")";
   return "a resource";
 }
@@ -460,11 +461,15 @@ CpuDevice::prepare_dispatch(ShaderDispatchCommand &command) {
     throw RuntimeError("kernel " + shader->display_name + ": a dispatch of " +
                        std::to_string(blocks) + " blocks is too large");
 
-  return [shader, buffer, keep_alive = std::move(keep_alive), launch,
-          blocks]() mutable {
+  std::vector<bool> captured;
+  for (const ShaderDispatchCommand::Argument &arg : arguments)
+    captured.push_back(arg.captured);
+  return [shader, buffer, keep_alive = std::move(keep_alive), launch, blocks,
+          captured = std::move(captured)]() mutable {
     DispatchState state;
     state.shader = shader.get();
     state.arguments = buffer->data;
+    state.captured = captured;
     launch.dispatch = &state;
     const void *arguments = buffer->data;
     auto range = tbb::blocked_range<uint32_t>(0, uint32_t(blocks));

@@ -79,6 +79,8 @@ struct CpuShader {
 struct DispatchState {
   const CpuShader *shader = nullptr;
   const std::byte *arguments = nullptr;
+  /// Which arguments are bound to captured resources.
+  std::vector<bool> captured;
   std::vector<std::string> argument_sizes;
   std::atomic<uint64_t> errors{0};
   std::mutex mutex;
