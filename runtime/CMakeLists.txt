@@ -16,6 +16,13 @@ target_link_libraries(LuisaRuntimeCore
 find_package(TBB REQUIRED CONFIG)
 find_package(Boost 1.74 REQUIRED COMPONENTS context CONFIG)
 
+# What every backend starts a shader from: parse, pipeline, usage (MLIR).
+add_library(LuisaBackendCommon backends/common/prepared_shader.cpp)
+target_include_directories(LuisaBackendCommon PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/backends/common)
+target_link_libraries(LuisaBackendCommon
+  PUBLIC LuisaRuntimeCore LuisaIR LuisaPasses
+  PRIVATE luisa_compile_options)
+
 add_library(LuisaBackendCPU
   backends/cpu/cpu_compiler.cpp
   backends/cpu/cpu_device.cpp
@@ -23,7 +30,7 @@ add_library(LuisaBackendCPU
 )
 target_link_libraries(LuisaBackendCPU
   PUBLIC LuisaRuntimeCore
-  PRIVATE LuisaCodegenCPU LuisaIR TBB::tbb Boost::context luisa_compile_options)
+  PRIVATE LuisaBackendCommon LuisaCodegenCPU LuisaIR TBB::tbb Boost::context luisa_compile_options)
 
 add_library(LuisaRuntime src/context.cpp)
 target_compile_definitions(LuisaRuntime PRIVATE LUISA_BACKEND_CPU)
@@ -41,7 +48,7 @@ if(OpenCL_FOUND AND TARGET LuisaCodegenOpenCL)
   )
   target_link_libraries(LuisaBackendOpenCL
     PUBLIC LuisaRuntimeCore OpenCL::OpenCL
-    PRIVATE LuisaCodegenOpenCL LuisaPasses LuisaIR luisa_compile_options)
+    PRIVATE LuisaBackendCommon LuisaCodegenOpenCL LuisaPasses LuisaIR luisa_compile_options)
   target_compile_definitions(LuisaRuntime PRIVATE LUISA_BACKEND_OPENCL)
   target_link_libraries(LuisaRuntime PUBLIC LuisaBackendOpenCL)
   message(STATUS "OpenCL backend: on (OpenCL ${OpenCL_VERSION_STRING})")

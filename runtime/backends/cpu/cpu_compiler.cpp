@@ -1,6 +1,7 @@
 //===- cpu_compiler.cpp - kernels to machine code with ORC LLJIT ----------===//
 
 #include "cpu_device.h"
+#include "prepared_shader.h"
 
 #include <cstdlib>
 
@@ -10,7 +11,6 @@
 #include "luisa/passes/Passes.h"
 #include "luisa/runtime/error.h"
 
-#include "mlir/IR/Diagnostics.h"
 #include "mlir/IR/MLIRContext.h"
 #include "mlir/IR/OperationSupport.h"
 #include "mlir/Pass/PassManager.h"
@@ -26,7 +26,6 @@
 #include "llvm/IR/LLVMContext.h"
 #include "llvm/IR/Module.h"
 #include "llvm/Support/MemoryBuffer.h"
-#include "llvm/Support/SourceMgr.h"
 #include "llvm/Support/TargetSelect.h"
 
 namespace luisa::compute::cpu {
@@ -42,13 +41,6 @@ std::string to_string(llvm::Error error) {
 }
 
 /// "@symbol (defined at file:line)" for messages about a kernel.
-std::string display_name(luisa::ir::KernelOp kernel) {
-  std::string name = "@" + kernel.getSymName().str();
-  if (auto file = mlir::dyn_cast<mlir::FileLineColLoc>(kernel.getLoc()))
-    name += " (defined at " + file.getFilename().str() + ":" +
-            std::to_string(file.getLine()) + ")";
-  return name;
-}
 
 /// The functions compiled kernels call, by name.
 llvm::orc::SymbolMap runtime_symbols(llvm::orc::LLJIT &jit) {
@@ -68,13 +60,6 @@ llvm::orc::SymbolMap runtime_symbols(llvm::orc::LLJIT &jit) {
   return symbols;
 }
 
-/// The host's tag sets in the form the passes take.
-std::vector<luisa::ir::TagSet> to_tag_sets(const ShaderOption &option) {
-  std::vector<luisa::ir::TagSet> sets;
-  for (const ShaderTagSet &set : option.tag_sets)
-    sets.push_back({set.interface, std::vector<int64_t>(set.tags.begin(), set.tags.end())});
-  return sets;
-}
 
 } // namespace
 
@@ -108,43 +93,15 @@ std::vector<ResourceUsage> CpuDevice::shader_argument_usage(uint64_t handle) con
 ResourceCreationInfo CpuDevice::create_shader(const ShaderModule &module,
                                               const ShaderOption &option) {
   std::string where = "kernel @" + module.kernel_symbol;
-  mlir::DialectRegistry registry;
-  luisa::ir::registerLuisaDialects(registry);
-  mlir::MLIRContext context(registry,
-                            mlir::MLIRContext::Threading::DISABLED);
-  std::string diagnostics;
-  mlir::ScopedDiagnosticHandler handler(&context, [&](mlir::Diagnostic &d) {
-    llvm::raw_string_ostream os(diagnostics);
-    os << "\n  " << d.getLocation() << ": " << d;
-    return mlir::success();
-  });
-
-  llvm::SourceMgr sources;
-  sources.AddNewSourceBuffer(
-      llvm::MemoryBuffer::getMemBuffer(module.bytecode, module.kernel_symbol,
-                                       /*RequiresNullTerminator=*/false),
-      llvm::SMLoc());
-  mlir::OwningOpRef<mlir::ModuleOp> ir = luisa::ir::parseModule(sources, &context);
-  if (!ir)
-    throw RuntimeError(where + ": the kernel's IR is invalid:" + diagnostics);
-
-  auto kernel = ir->lookupSymbol<luisa::ir::KernelOp>(module.kernel_symbol);
-  if (!kernel)
-    throw RuntimeError(where + ": the module holds no such kernel");
+  backend::PreparedShader prepared{module, option};
+  mlir::ModuleOp ir = prepared.module();
+  const std::string &diagnostics = prepared.diagnostics();
   auto shader = std::make_shared<CpuShader>();
-  shader->display_name = display_name(kernel);
-  for (luisa::cpu::KernelInfo &info : luisa::cpu::getKernelInfo(*ir))
+  shader->display_name = prepared.display_name();
+  shader->usage = prepared.usage();
+  for (luisa::cpu::KernelInfo &info : luisa::cpu::getKernelInfo(ir))
     if (info.name == module.kernel_symbol)
       shader->info = std::move(info);
-  std::string pipeline_error;
-  if (mlir::failed(luisa::ir::runShaderPipeline(*ir, kernel, option.pipeline,
-                                                to_tag_sets(option), pipeline_error)))
-    throw RuntimeError(where + ": " + pipeline_error + diagnostics);
-  for (unsigned i = 0; i < kernel.getNumArguments(); ++i) {
-    std::optional<luisa::ir::Usage> usage = luisa::ir::getArgumentUsage(kernel, i);
-    shader->usage.push_back(usage ? static_cast<ResourceUsage>(*usage)
-                                  : ResourceUsage::NONE);
-  }
 
   std::lock_guard lock{_jit_mutex};
   if (!_jit) {
@@ -195,7 +152,7 @@ ResourceCreationInfo CpuDevice::create_shader(const ShaderModule &module,
   } else {
     auto llvm_context = std::make_unique<llvm::LLVMContext>();
     std::unique_ptr<llvm::Module> llvm_module =
-        luisa::cpu::translateToLLVMIR(*ir, *llvm_context, options);
+        luisa::cpu::translateToLLVMIR(ir, *llvm_context, options);
     if (!llvm_module)
       throw RuntimeError("cannot compile kernel " + shader->display_name +
                          " for the cpu:" + diagnostics);

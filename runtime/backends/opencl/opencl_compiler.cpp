@@ -9,6 +9,7 @@
 //===----------------------------------------------------------------------===//
 
 #include "opencl_device.h"
+#include "prepared_shader.h"
 
 #include "luisa/codegen/opencl/OpenCLCodegen.h"
 #include "luisa/ir/LuisaDialect.h"
@@ -17,12 +18,9 @@
 #include "luisa/passes/Passes.h"
 #include "luisa/runtime/error.h"
 
-#include "mlir/IR/Diagnostics.h"
 #include "mlir/IR/MLIRContext.h"
-#include "mlir/Pass/PassManager.h"
 
 #include "llvm/Support/MemoryBuffer.h"
-#include "llvm/Support/SourceMgr.h"
 
 #include <cstdlib>
 #include <fstream>
@@ -35,13 +33,6 @@ namespace luisa::compute::opencl {
 namespace {
 
 /// "@symbol (defined at file:line)" for messages about a kernel.
-std::string display_name(luisa::ir::KernelOp kernel) {
-  std::string name = "@" + kernel.getSymName().str();
-  if (auto file = mlir::dyn_cast<mlir::FileLineColLoc>(kernel.getLoc()))
-    name += " (defined at " + file.getFilename().str() + ":" +
-            std::to_string(file.getLine()) + ")";
-  return name;
-}
 
 OclArgument::Kind convert(luisa::opencl::ArgumentInfo::Kind kind) {
   using K = luisa::opencl::ArgumentInfo::Kind;
@@ -255,62 +246,21 @@ cl_program OclDevice::build_program(const std::string &source,
 ResourceCreationInfo OclDevice::create_shader(const ShaderModule &module,
                                               const ShaderOption &option) {
   std::string where = "kernel @" + module.kernel_symbol;
-  mlir::DialectRegistry registry;
-  luisa::ir::registerLuisaDialects(registry);
-  mlir::MLIRContext context(registry, mlir::MLIRContext::Threading::DISABLED);
-  std::string diagnostics;
-  mlir::ScopedDiagnosticHandler handler(&context, [&](mlir::Diagnostic &d) {
-    llvm::raw_string_ostream os(diagnostics);
-    os << "\n  " << d.getLocation() << ": " << d;
-    return mlir::success();
-  });
-
-  llvm::SourceMgr sources;
-  sources.AddNewSourceBuffer(
-      llvm::MemoryBuffer::getMemBuffer(module.bytecode, module.kernel_symbol,
-                                       /*RequiresNullTerminator=*/false),
-      llvm::SMLoc());
-  mlir::OwningOpRef<mlir::ModuleOp> ir = luisa::ir::parseModule(sources, &context);
-  if (!ir)
-    throw RuntimeError(where + ": the kernel's IR is invalid:" + diagnostics);
-  auto kernel = ir->lookupSymbol<luisa::ir::KernelOp>(module.kernel_symbol);
-  if (!kernel)
-    throw RuntimeError(where + ": the module holds no such kernel");
+  backend::PreparedShader prepared{module, option};
+  mlir::ModuleOp ir = prepared.module();
+  const std::string &diagnostics = prepared.diagnostics();
   auto shader = std::make_shared<OclShader>();
-  shader->display_name = display_name(kernel);
+  shader->display_name = prepared.display_name();
+  shader->usage = prepared.usage();
   std::string failure = "cannot compile kernel " + shader->display_name +
                         " for opencl:";
-
-  // The IR passes the option (or LUISA_PIPELINE) names, as on the CPU
-  // backend; they end with the resource-usage annotations.
-  {
-    std::vector<luisa::ir::TagSet> tag_sets;
-    for (const ShaderTagSet &set : option.tag_sets)
-      tag_sets.push_back({set.interface, std::vector<int64_t>(set.tags.begin(), set.tags.end())});
-    std::string pipeline_error;
-    if (mlir::failed(luisa::ir::runShaderPipeline(*ir, kernel, option.pipeline, tag_sets,
-                                                  pipeline_error)))
-      throw RuntimeError(where + ": " + pipeline_error + diagnostics);
-  }
-  // How the kernel uses its resources, for the command scheduler.
-  for (unsigned i = 0; i < kernel.getNumArguments(); ++i) {
-    std::optional<luisa::ir::Usage> usage = luisa::ir::getArgumentUsage(kernel, i);
-    shader->usage.push_back(usage ? static_cast<ResourceUsage>(*usage)
-                                  : ResourceUsage::NONE);
-  }
-  {
-    mlir::PassManager pm(&context);
-    pm.addPass(luisa::ir::createExpandMath());
-    if (mlir::failed(pm.run(*ir)))
-      throw RuntimeError(failure + diagnostics);
-  }
-
+  // translateToOpenCL runs luisa-expand-math itself.
   luisa::opencl::CodegenOptions options;
   options.fastMath = option.fast_math;
   options.boundsChecks = option.bounds_checks;
   llvm::SmallVector<luisa::opencl::KernelInfo> kernels;
   mlir::FailureOr<std::string> source =
-      luisa::opencl::translateToOpenCL(*ir, options, &kernels);
+      luisa::opencl::translateToOpenCL(ir, options, &kernels);
   if (mlir::failed(source))
     throw RuntimeError(failure + diagnostics);
   const luisa::opencl::KernelInfo *info = nullptr;
