@@ -3,4 +3,5 @@ include(GoogleTest)
 add_executable(luisa-render-tests RenderTest.cpp)
 target_link_libraries(luisa-render-tests PRIVATE LuisaRender luisa_compile_options GTest::gtest_main)
 gtest_discover_tests(luisa-render-tests PROPERTIES LABELS render
+  SKIP_REGULAR_EXPRESSION "SKIPPED: backend"
   ENVIRONMENT "LUISA_CACHE_DIR=${CMAKE_BINARY_DIR}/luisa-cache")
