@@ -4,17 +4,20 @@
 
 add_library(LuisaRuntimeCore
   src/command.cpp
+  src/command_scheduler.cpp
+  src/event.cpp
   src/shader.cpp
   src/shader_cache.cpp
   src/stream.cpp
 )
+find_package(TBB REQUIRED CONFIG)
+# Boost.ICL (headers) for the command scheduler, Boost.Context for the CPU
+# backend's barriers.
+find_package(Boost 1.74 REQUIRED COMPONENTS context CONFIG)
 target_include_directories(LuisaRuntimeCore PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(LuisaRuntimeCore
   PUBLIC LuisaCore
-  PRIVATE luisa_compile_options)
-
-find_package(TBB REQUIRED CONFIG)
-find_package(Boost 1.74 REQUIRED COMPONENTS context CONFIG)
+  PRIVATE Boost::headers luisa_compile_options)
 
 # What every backend starts a shader from: parse, pipeline, usage (MLIR).
 add_library(LuisaBackendCommon backends/common/prepared_shader.cpp)

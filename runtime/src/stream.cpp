@@ -19,4 +19,20 @@ void Stream::synchronize() {
   device()->synchronize_stream(handle());
 }
 
+void Stream::signal(const Event &event) {
+  if (!valid())
+    throw RuntimeError("using a stream that was moved from or never created");
+  if (event.device() != device())
+    throw RuntimeError("signalling an event of another device");
+  event.signal_on(handle());
+}
+
+void Stream::wait(const Event &event) {
+  if (!valid())
+    throw RuntimeError("using a stream that was moved from or never created");
+  if (event.device() != device())
+    throw RuntimeError("waiting for an event of another device");
+  event.wait_on(handle());
+}
+
 } // namespace luisa::compute

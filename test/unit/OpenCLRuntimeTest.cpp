@@ -347,7 +347,7 @@ TEST(OpenCL, LayoutMismatchesAreRejected) {
   auto shader = device->create_shader(module, {});
   auto buffer = device->create_buffer(12, 4);
   auto texture = device->create_texture(PixelStorage::FLOAT4, 2, 4, 4, 1);
-  auto stream = device->create_stream();
+  auto stream = device->create_stream({});
   auto dispatch = [&](size_t offset, size_t stride, size_t uniform_size,
                       bool as_texture = false) {
     auto command = std::make_unique<ShaderDispatchCommand>(shader.handle,
@@ -387,7 +387,7 @@ TEST(OpenCL, ImagesCheckTheirKind) {
   auto shader = device->create_shader(module, {});
   auto ints = device->create_texture(PixelStorage::INT4, 2, 4, 4, 1);
   auto volume = device->create_texture(PixelStorage::FLOAT4, 3, 4, 4, 4);
-  auto stream = device->create_stream();
+  auto stream = device->create_stream({});
   auto dispatch = [&](uint64_t texture) {
     auto command = std::make_unique<ShaderDispatchCommand>(shader.handle,
                                                            module.kernel_symbol);

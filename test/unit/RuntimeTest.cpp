@@ -148,7 +148,7 @@ TEST(Runtime, LayoutMismatchesAreRejected) {
   DeviceInterface *device = cpu().impl();
   auto shader = device->create_shader(module, {});
   auto buffer = device->create_buffer(12, 4);
-  auto stream = device->create_stream();
+  auto stream = device->create_stream({});
   auto dispatch = [&](size_t stride, size_t uniform_size) {
     auto command = std::make_unique<ShaderDispatchCommand>(shader.handle,
                                                            module.kernel_symbol);

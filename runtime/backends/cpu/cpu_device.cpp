@@ -8,6 +8,7 @@
 #include <oneapi/tbb/parallel_for.h>
 
 #include <algorithm>
+#include <span>
 #include <cstring>
 #include <new>
 
@@ -95,7 +96,8 @@ std::string DispatchState::describe_argument(const void *descriptor) const {
 // Streams
 //===----------------------------------------------------------------------===//
 
-CpuStream::CpuStream() : _worker{[this] { run(); }} {}
+CpuStream::CpuStream(const StreamOption &option)
+    : _reorder{option.reorder}, _worker{[this] { run(); }} {}
 
 CpuStream::~CpuStream() {
   {
@@ -213,8 +215,8 @@ void CpuDevice::destroy_texture(uint64_t handle) noexcept {
   _textures.erase(handle);
 }
 
-ResourceCreationInfo CpuDevice::create_stream() {
-  auto stream = std::make_shared<CpuStream>();
+ResourceCreationInfo CpuDevice::create_stream(const StreamOption &option) {
+  auto stream = std::make_shared<CpuStream>(option);
   uint64_t handle = next_handle();
   std::unique_lock lock{_mutex};
   _streams.emplace(handle, std::move(stream));
@@ -240,17 +242,123 @@ void CpuDevice::destroy_shader(uint64_t handle) noexcept {
   _shaders.erase(handle);
 }
 
+namespace {
+
+/// Runs independent jobs in parallel; each runs even when another fails, and
+/// the first failure is rethrown after all have finished.
+void run_concurrently(std::vector<std::function<void()>> &jobs) {
+  std::mutex mutex;
+  std::exception_ptr first_error;
+  tbb::parallel_for(size_t{0}, jobs.size(), [&](size_t i) {
+    try {
+      jobs[i]();
+    } catch (...) {
+      std::lock_guard lock{mutex};
+      if (!first_error)
+        first_error = std::current_exception();
+    }
+  });
+  if (first_error)
+    std::rethrow_exception(first_error);
+}
+
+} // namespace
+
 void CpuDevice::dispatch(uint64_t stream_handle, CommandList &&list) {
   std::shared_ptr<CpuStream> stream = lookup(_streams, stream_handle);
   if (!stream)
     throw RuntimeError("dispatch to a stream that was destroyed");
+  std::vector<std::function<void()>> commands;
+  commands.reserve(list.commands().size());
+  CommandScheduler scheduler{stream->reorder()};
+  for (auto &command : list.commands()) {
+    commands.push_back(prepare(*command));
+    scheduler.add(*command);
+  }
+  CommandSchedule schedule = scheduler.finish();
   std::vector<std::function<void()>> jobs;
-  jobs.reserve(list.commands().size() + list.callbacks().size());
-  for (auto &command : list.commands())
-    jobs.push_back(prepare(*command));
+  jobs.reserve(schedule.layer_count() + list.callbacks().size());
+  for (size_t l = 0; l < schedule.layer_count(); ++l) {
+    std::span<const uint32_t> layer = schedule.layer(l);
+    if (layer.size() == 1) {
+      jobs.push_back(std::move(commands[layer[0]]));
+      continue;
+    }
+    std::vector<std::function<void()>> group;
+    group.reserve(layer.size());
+    for (uint32_t index : layer)
+      group.push_back(std::move(commands[index]));
+    jobs.push_back([group = std::move(group)]() mutable { run_concurrently(group); });
+  }
   for (auto &callback : list.callbacks())
     jobs.push_back(std::move(callback));
   stream->enqueue(std::move(jobs));
+}
+
+//===----------------------------------------------------------------------===//
+// Events
+//===----------------------------------------------------------------------===//
+
+void CpuEvent::signal(uint64_t target) {
+  {
+    std::lock_guard lock{mutex};
+    value = std::max(value, target);
+  }
+  reached.notify_all();
+}
+
+void CpuEvent::wait(uint64_t target) {
+  std::unique_lock lock{mutex};
+  reached.wait(lock, [&] { return value >= target; });
+}
+
+ResourceCreationInfo CpuDevice::create_event() {
+  uint64_t handle = next_handle();
+  std::unique_lock lock{_mutex};
+  _events.emplace(handle, std::make_shared<CpuEvent>());
+  return {handle, nullptr};
+}
+
+void CpuDevice::destroy_event(uint64_t handle) noexcept {
+  std::unique_lock lock{_mutex};
+  _events.erase(handle);
+}
+
+void CpuDevice::signal_event(uint64_t event_handle, uint64_t stream_handle,
+                             uint64_t value) {
+  std::shared_ptr<CpuStream> stream = lookup(_streams, stream_handle);
+  std::shared_ptr<CpuEvent> event = lookup(_events, event_handle);
+  if (!stream || !event)
+    throw RuntimeError(std::string("signalling ") +
+                       (event ? "on a stream" : "an event") + " that was destroyed");
+  stream->enqueue({[event, value] { event->signal(value); }});
+}
+
+void CpuDevice::wait_event(uint64_t event_handle, uint64_t stream_handle,
+                           uint64_t value) {
+  std::shared_ptr<CpuStream> stream = lookup(_streams, stream_handle);
+  std::shared_ptr<CpuEvent> event = lookup(_events, event_handle);
+  if (!stream || !event)
+    throw RuntimeError(std::string("waiting for ") +
+                       (event ? "an event on a stream" : "an event") +
+                       " that was destroyed");
+  // The stream's worker blocks: what the stream queues after waits with it.
+  stream->enqueue({[event, value] { event->wait(value); }});
+}
+
+void CpuDevice::synchronize_event(uint64_t event_handle, uint64_t value) {
+  std::shared_ptr<CpuEvent> event = lookup(_events, event_handle);
+  if (!event)
+    throw RuntimeError("synchronizing an event that was destroyed");
+  event->wait(value);
+}
+
+bool CpuDevice::is_event_completed(uint64_t event_handle, uint64_t value) {
+  std::shared_ptr<CpuEvent> event = lookup(_events, event_handle);
+  if (!event)
+    throw RuntimeError("querying an event that was destroyed");
+  std::lock_guard lock{event->mutex};
+  return event->value >= value;
 }
 
 void CpuDevice::synchronize_stream(uint64_t stream_handle) {
@@ -274,6 +382,13 @@ std::function<void()> CpuDevice::prepare(Command &command) {
       throw RuntimeError(std::string(what) + " of bytes " +
                          range_text(offset, size) + " exceeds the buffer's " +
                          std::to_string(buffer.size_bytes) + " bytes");
+  };
+  auto check_texture_bytes = [](const CpuTexture &texture, size_t size,
+                                const char *what) {
+    if (size != texture.size_bytes())
+      throw RuntimeError(std::string(what) + " of " + std::to_string(size) +
+                         " bytes, the image has " +
+                         std::to_string(texture.size_bytes()));
   };
   auto texture_or_throw = [&](uint64_t handle, const char *what) {
     std::shared_ptr<CpuTexture> texture = lookup(_textures, handle);
@@ -323,6 +438,7 @@ std::function<void()> CpuDevice::prepare(Command &command) {
     auto texture = texture_or_throw(c.handle(), "image upload");
     if (!c.data())
       throw RuntimeError("image upload from a null host pointer");
+    check_texture_bytes(*texture, c.size(), "image upload");
     return [texture, data = c.data()] {
       std::memcpy(texture->data, data, texture->size_bytes());
     };
@@ -332,6 +448,7 @@ std::function<void()> CpuDevice::prepare(Command &command) {
     auto texture = texture_or_throw(c.handle(), "image download");
     if (!c.data())
       throw RuntimeError("image download to a null host pointer");
+    check_texture_bytes(*texture, c.size(), "image download");
     return [texture, data = c.data()] {
       std::memcpy(data, texture->data, texture->size_bytes());
     };

@@ -3,9 +3,11 @@
 // Kernels are compiled by codegen/cpu and ORC LLJIT; a dispatch runs its
 // blocks in parallel on a oneTBB thread pool (every core); a kernel with
 // barriers runs each block's threads as fibers (Boost.Context) that switch at
-// every barrier. Each stream has a worker thread that runs its commands in
-// order. Resources are reference-counted, so a command that was accepted
-// keeps what it uses alive until it has run.
+// every barrier. Each stream has a worker thread that runs its command lists
+// in order, each list layer by layer (rhi/command_scheduler.h) with the
+// commands of a layer in parallel on the pool; streams run concurrently.
+// Resources are reference-counted, so a command that was accepted keeps what
+// it uses alive until it has run.
 //
 //===----------------------------------------------------------------------===//
 
@@ -93,14 +95,16 @@ struct DispatchState {
 
 class CpuStream {
 public:
-  CpuStream();
+  explicit CpuStream(const StreamOption &option);
   ~CpuStream();
+  [[nodiscard]] bool reorder() const noexcept { return _reorder; }
   void enqueue(std::vector<std::function<void()>> jobs);
   void synchronize();
 
 private:
   void run();
 
+  bool _reorder;
   std::mutex _mutex;
   std::condition_variable _work, _idle;
   std::deque<std::function<void()>> _queue;
@@ -108,6 +112,15 @@ private:
   bool _stop = false;
   std::exception_ptr _error;
   std::thread _worker;
+};
+
+/// A timeline: signals raise the value, waits block until it is reached.
+struct CpuEvent {
+  std::mutex mutex;
+  std::condition_variable reached;
+  uint64_t value = 0;
+  void signal(uint64_t target);
+  void wait(uint64_t target);
 };
 
 class CpuDevice final : public DeviceInterface {
@@ -124,10 +137,16 @@ public:
                                       uint32_t width, uint32_t height,
                                       uint32_t depth) override;
   void destroy_texture(uint64_t handle) noexcept override;
-  ResourceCreationInfo create_stream() override;
+  ResourceCreationInfo create_stream(const StreamOption &option) override;
   void destroy_stream(uint64_t handle) noexcept override;
   void dispatch(uint64_t stream, CommandList &&list) override;
   void synchronize_stream(uint64_t stream) override;
+  ResourceCreationInfo create_event() override;
+  void destroy_event(uint64_t handle) noexcept override;
+  void signal_event(uint64_t event, uint64_t stream, uint64_t value) override;
+  void wait_event(uint64_t event, uint64_t stream, uint64_t value) override;
+  void synchronize_event(uint64_t event, uint64_t value) override;
+  bool is_event_completed(uint64_t event, uint64_t value) override;
   ResourceCreationInfo create_shader(const ShaderModule &module,
                                      const ShaderOption &option) override;
   void destroy_shader(uint64_t handle) noexcept override;
@@ -166,6 +185,7 @@ private:
   Table<CpuTexture> _textures;
   Table<CpuStream> _streams;
   Table<CpuShader> _shaders;
+  Table<CpuEvent> _events;
 };
 
 /// Runs the blocks [begin, end) of a kernel with barriers.

@@ -332,10 +332,16 @@ void ErrorRecordPool::clear() {
 // Streams
 //===----------------------------------------------------------------------===//
 
-OclStream::OclStream(cl_context context, cl_device_id device)
-    : _context{context} {
+OclStream::OclStream(cl_context context, cl_device_id device,
+                     const StreamOption &option)
+    : _reorder{option.reorder}, _context{context} {
+  cl_command_queue_properties supported = 0;
+  clGetDeviceInfo(device, CL_DEVICE_QUEUE_PROPERTIES, sizeof(supported),
+                  &supported, nullptr);
+  cl_command_queue_properties properties =
+      _reorder ? supported & CL_QUEUE_OUT_OF_ORDER_EXEC_MODE_ENABLE : 0;
   cl_int status = CL_SUCCESS;
-  _command_queue = clCreateCommandQueue(context, device, 0, &status);
+  _command_queue = clCreateCommandQueue(context, device, properties, &status);
   check(status, "clCreateCommandQueue", "creating a stream");
   _worker = std::thread{[this] { run(); }};
 }
@@ -349,34 +355,46 @@ OclStream::~OclStream() {
   _work.notify_all();
   _worker.join();
   clFinish(_command_queue);
-  if (_gate)
-    clReleaseEvent(_gate);
+  set_tail({});
   clReleaseCommandQueue(_command_queue);
 }
 
+void OclStream::set_tail(std::vector<cl_event> events) {
+  for (cl_event event : _tail)
+    clReleaseEvent(event);
+  _tail = std::move(events);
+}
+
 void OclStream::submit(std::vector<Enqueue> commands,
+                       const CommandSchedule &schedule,
                        std::vector<std::function<void()>> callbacks) {
   Completion completion;
   std::exception_ptr failure;
   {
     std::lock_guard submit_lock{_submit_mutex};
-    for (Enqueue &command : commands) {
+    for (Enqueue &command : commands)
       for (auto &resource : command.keep_alive)
         completion.keep_alive.push_back(std::move(resource));
-      cl_event event = nullptr;
-      try {
-        event = command.run(_command_queue, _gate ? &_gate : nullptr);
-      } catch (...) {
-        failure = std::current_exception();
-        break;
+    for (size_t l = 0; l < schedule.layer_count() && !failure; ++l) {
+      std::vector<cl_event> layer_events;
+      for (uint32_t index : schedule.layer(l)) {
+        Enqueue &command = commands[index];
+        cl_event event = nullptr;
+        try {
+          event = command.run(_command_queue,
+                              {cl_uint(_tail.size()), _tail.empty() ? nullptr : _tail.data()});
+        } catch (...) {
+          failure = std::current_exception();
+          break;
+        }
+        clRetainEvent(event);
+        layer_events.push_back(event);
+        completion.events.push_back(
+            {std::move(command.what), event, std::move(command.completed)});
       }
-      // The in-order queue orders everything after this command.
-      if (_gate) {
-        clReleaseEvent(_gate);
-        _gate = nullptr;
-      }
-      completion.events.push_back(
-          {std::move(command.what), event, std::move(command.completed)});
+      // The next layer waits for this one, which waited for the one before.
+      if (!layer_events.empty())
+        set_tail(std::move(layer_events));
     }
     if (!failure && !callbacks.empty()) {
       // Commands submitted later wait until these callbacks have run.
@@ -386,9 +404,7 @@ void OclStream::submit(std::vector<Enqueue> commands,
         completion.callbacks = std::move(callbacks);
         completion.gate = gate;
         clRetainEvent(gate);
-        if (_gate)
-          clReleaseEvent(_gate);
-        _gate = gate;
+        set_tail({gate});
       } else {
         failure = std::make_exception_ptr(RuntimeError(
             "stream: clCreateUserEvent failed with " + error_name(status)));
@@ -404,6 +420,33 @@ void OclStream::submit(std::vector<Enqueue> commands,
   _work.notify_one();
   if (failure)
     std::rethrow_exception(failure);
+}
+
+cl_event OclStream::enqueue_marker() {
+  std::lock_guard submit_lock{_submit_mutex};
+  cl_event event = nullptr;
+  // With an empty wait list a marker waits for everything enqueued before.
+  check(clEnqueueMarkerWithWaitList(_command_queue, cl_uint(_tail.size()),
+                                    _tail.empty() ? nullptr : _tail.data(), &event),
+        "clEnqueueMarkerWithWaitList", "signalling an event");
+  clFlush(_command_queue);
+  return event;
+}
+
+void OclStream::wait_for(cl_event event) {
+  {
+    std::lock_guard submit_lock{_submit_mutex};
+    clRetainEvent(event);
+    _tail.push_back(event);
+    // synchronize() waits for it too, like for a command; its failure is
+    // the signalling stream's to report (no `what`).
+    clRetainEvent(event);
+    Completion completion;
+    completion.events.push_back({std::string{}, event, nullptr});
+    std::lock_guard lock{_mutex};
+    _lists.push_back(std::move(completion));
+  }
+  _work.notify_one();
 }
 
 void OclStream::synchronize() {
@@ -422,7 +465,7 @@ void OclStream::complete(Completion &completion) {
                                  sizeof(status), &status, nullptr);
     if (info != CL_SUCCESS)
       status = info;
-    if (status < 0 && !error)
+    if (status < 0 && !error && !pending.what.empty())
       error = std::make_exception_ptr(RuntimeError(
           pending.what + " failed on the device with " + error_name(status) +
           " (" + std::to_string(status) + ")"));
@@ -642,8 +685,8 @@ void OclDevice::destroy_texture(uint64_t handle) noexcept {
   lock.unlock();
 }
 
-ResourceCreationInfo OclDevice::create_stream() {
-  auto stream = std::make_shared<OclStream>(_context, _device);
+ResourceCreationInfo OclDevice::create_stream(const StreamOption &option) {
+  auto stream = std::make_shared<OclStream>(_context, _device, option);
   uint64_t handle = next_handle();
   std::unique_lock lock{_mutex};
   _streams.emplace(handle, std::move(stream));
@@ -687,9 +730,118 @@ void OclDevice::dispatch(uint64_t stream_handle, CommandList &&list) {
   // Every command is validated before anything of the list is enqueued.
   std::vector<OclStream::Enqueue> commands;
   commands.reserve(list.commands().size());
-  for (auto &command : list.commands())
+  CommandScheduler scheduler{stream->reorder()};
+  for (auto &command : list.commands()) {
     commands.push_back(prepare(*command));
-  stream->submit(std::move(commands), std::move(list.callbacks()));
+    scheduler.add(*command);
+  }
+  stream->submit(std::move(commands), scheduler.finish(),
+                 std::move(list.callbacks()));
+}
+
+//===----------------------------------------------------------------------===//
+// Events
+//===----------------------------------------------------------------------===//
+
+void OclEvent::refresh() {
+  for (auto it = signals.begin(); it != signals.end();) {
+    cl_int status = CL_QUEUED;
+    clGetEventInfo(it->second, CL_EVENT_COMMAND_EXECUTION_STATUS, sizeof(status),
+                   &status, nullptr);
+    // A failed command completes its marker with an error; the failure
+    // itself is the stream's to report.
+    if (status != CL_COMPLETE && status >= 0) {
+      ++it;
+      continue;
+    }
+    completed = std::max(completed, it->first);
+    clReleaseEvent(it->second);
+    it = signals.erase(it);
+  }
+}
+
+OclEvent::~OclEvent() {
+  for (auto &[value, marker] : signals)
+    clReleaseEvent(marker);
+}
+
+ResourceCreationInfo OclDevice::create_event() {
+  uint64_t handle = next_handle();
+  std::unique_lock lock{_mutex};
+  _events.emplace(handle, std::make_shared<OclEvent>());
+  return {handle, nullptr};
+}
+
+void OclDevice::destroy_event(uint64_t handle) noexcept {
+  std::unique_lock lock{_mutex};
+  _events.erase(handle);
+}
+
+void OclDevice::signal_event(uint64_t event_handle, uint64_t stream_handle,
+                             uint64_t value) {
+  std::shared_ptr<OclStream> stream = lookup(_streams, stream_handle);
+  std::shared_ptr<OclEvent> event = lookup(_events, event_handle);
+  if (!stream || !event)
+    throw RuntimeError(std::string("signalling ") +
+                       (event ? "on a stream" : "an event") + " that was destroyed");
+  cl_event marker = stream->enqueue_marker();
+  std::lock_guard lock{event->mutex};
+  auto [it, inserted] = event->signals.emplace(value, marker);
+  if (!inserted) {
+    clReleaseEvent(it->second);
+    it->second = marker;
+  }
+}
+
+void OclDevice::wait_event(uint64_t event_handle, uint64_t stream_handle,
+                           uint64_t value) {
+  std::shared_ptr<OclStream> stream = lookup(_streams, stream_handle);
+  std::shared_ptr<OclEvent> event = lookup(_events, event_handle);
+  if (!stream || !event)
+    throw RuntimeError(std::string("waiting for ") +
+                       (event ? "an event on a stream" : "an event") +
+                       " that was destroyed");
+  std::lock_guard lock{event->mutex};
+  event->refresh();
+  if (event->completed >= value)
+    return;
+  auto it = event->signals.lower_bound(value);
+  if (it == event->signals.end())
+    throw RuntimeError("waiting for an event value " + std::to_string(value) +
+                       " that was never signalled");
+  stream->wait_for(it->second);
+}
+
+void OclDevice::synchronize_event(uint64_t event_handle, uint64_t value) {
+  std::shared_ptr<OclEvent> event = lookup(_events, event_handle);
+  if (!event)
+    throw RuntimeError("synchronizing an event that was destroyed");
+  cl_event marker = nullptr;
+  {
+    std::lock_guard lock{event->mutex};
+    event->refresh();
+    if (event->completed >= value)
+      return;
+    auto it = event->signals.lower_bound(value);
+    if (it == event->signals.end())
+      throw RuntimeError("synchronizing an event value " + std::to_string(value) +
+                         " that was never signalled");
+    marker = it->second;
+    clRetainEvent(marker);
+  }
+  clWaitForEvents(1, &marker);
+  clReleaseEvent(marker);
+  std::lock_guard lock{event->mutex};
+  event->refresh();
+}
+
+bool OclDevice::is_event_completed(uint64_t event_handle, uint64_t value) {
+  std::shared_ptr<OclEvent> event = lookup(_events, event_handle);
+  if (!event)
+    throw RuntimeError("querying an event that was destroyed");
+  std::lock_guard lock{event->mutex};
+  event->refresh();
+  return event->completed >= value;
 }
 
 void OclDevice::synchronize_stream(uint64_t stream_handle) {
@@ -702,10 +854,10 @@ void OclDevice::synchronize_stream(uint64_t stream_handle) {
 namespace {
 
 /// An event-producing marker, for commands that move no bytes.
-cl_event enqueue_marker(cl_command_queue queue, const cl_event *wait,
+cl_event enqueue_marker(cl_command_queue queue, WaitList wait,
                         const std::string &what) {
   cl_event event = nullptr;
-  check(clEnqueueMarkerWithWaitList(queue, wait ? 1 : 0, wait, &event),
+  check(clEnqueueMarkerWithWaitList(queue, wait.count, wait.events, &event),
         "clEnqueueMarkerWithWaitList", what);
   return event;
 }
@@ -727,6 +879,13 @@ OclStream::Enqueue OclDevice::prepare(Command &command) {
                          range_text(offset, size) + " exceeds the buffer's " +
                          std::to_string(buffer.size_bytes) + " bytes");
   };
+  auto check_texture_bytes = [](const OclTexture &texture, size_t size,
+                                const char *what) {
+    if (size != texture.size_bytes())
+      throw RuntimeError(std::string(what) + " of " + std::to_string(size) +
+                         " bytes, the image has " +
+                         std::to_string(texture.size_bytes()));
+  };
   auto texture_or_throw = [&](uint64_t handle, const char *what) {
     std::shared_ptr<OclTexture> texture = lookup(_textures, handle);
     if (!texture)
@@ -746,12 +905,12 @@ OclStream::Enqueue OclDevice::prepare(Command &command) {
     cl_mem memory = buffer->memory;
     return {what,
             [memory, offset = c.offset(), size = c.size(), data = c.data(),
-             what](cl_command_queue queue, const cl_event *wait) {
+             what](cl_command_queue queue, WaitList wait) {
               if (size == 0)
                 return enqueue_marker(queue, wait, what);
               cl_event event = nullptr;
               check(clEnqueueWriteBuffer(queue, memory, CL_FALSE, offset, size,
-                                         data, wait ? 1 : 0, wait, &event),
+                                         data, wait.count, wait.events, &event),
                     "clEnqueueWriteBuffer", what);
               return event;
             },
@@ -768,12 +927,12 @@ OclStream::Enqueue OclDevice::prepare(Command &command) {
     cl_mem memory = buffer->memory;
     return {what,
             [memory, offset = c.offset(), size = c.size(), data = c.data(),
-             what](cl_command_queue queue, const cl_event *wait) {
+             what](cl_command_queue queue, WaitList wait) {
               if (size == 0)
                 return enqueue_marker(queue, wait, what);
               cl_event event = nullptr;
               check(clEnqueueReadBuffer(queue, memory, CL_FALSE, offset, size,
-                                        data, wait ? 1 : 0, wait, &event),
+                                        data, wait.count, wait.events, &event),
                     "clEnqueueReadBuffer", what);
               return event;
             },
@@ -797,21 +956,25 @@ OclStream::Enqueue OclDevice::prepare(Command &command) {
         temporary, [](void *m) { if (m) clReleaseMemObject(cl_mem(m)); });
     return {what,
             [s = src->memory, d = dst->memory, so, dso, size, temporary,
-             what](cl_command_queue queue, const cl_event *wait) {
+             what](cl_command_queue queue, WaitList wait) {
               if (size == 0 || (s == d && so == dso))
                 return enqueue_marker(queue, wait, what);
               cl_event event = nullptr;
               if (temporary) {
+                // Queues may run out of order: the second copy waits for
+                // the first.
+                cl_event staged = nullptr;
                 check(clEnqueueCopyBuffer(queue, s, temporary, so, 0, size,
-                                          wait ? 1 : 0, wait, nullptr),
+                                          wait.count, wait.events, &staged),
                       "clEnqueueCopyBuffer", what);
-                check(clEnqueueCopyBuffer(queue, temporary, d, 0, dso, size, 0,
-                                          nullptr, &event),
-                      "clEnqueueCopyBuffer", what);
+                cl_int status = clEnqueueCopyBuffer(queue, temporary, d, 0, dso,
+                                                    size, 1, &staged, &event);
+                clReleaseEvent(staged);
+                check(status, "clEnqueueCopyBuffer", what);
                 return event;
               }
               check(clEnqueueCopyBuffer(queue, s, d, so, dso, size,
-                                        wait ? 1 : 0, wait, &event),
+                                        wait.count, wait.events, &event),
                     "clEnqueueCopyBuffer", what);
               return event;
             },
@@ -822,13 +985,14 @@ OclStream::Enqueue OclDevice::prepare(Command &command) {
     auto texture = texture_or_throw(c.handle(), "image upload");
     if (!c.data())
       throw RuntimeError("image upload from a null host pointer");
+    check_texture_bytes(*texture, c.size(), "image upload");
     std::string what = "image upload";
     return {what,
             [memory = texture->memory, size = texture->size_bytes(),
-             data = c.data(), what](cl_command_queue queue, const cl_event *wait) {
+             data = c.data(), what](cl_command_queue queue, WaitList wait) {
               cl_event event = nullptr;
               check(clEnqueueWriteBuffer(queue, memory, CL_FALSE, 0, size, data,
-                                         wait ? 1 : 0, wait, &event),
+                                         wait.count, wait.events, &event),
                     "clEnqueueWriteBuffer", what);
               return event;
             },
@@ -839,13 +1003,14 @@ OclStream::Enqueue OclDevice::prepare(Command &command) {
     auto texture = texture_or_throw(c.handle(), "image download");
     if (!c.data())
       throw RuntimeError("image download to a null host pointer");
+    check_texture_bytes(*texture, c.size(), "image download");
     std::string what = "image download";
     return {what,
             [memory = texture->memory, size = texture->size_bytes(),
-             data = c.data(), what](cl_command_queue queue, const cl_event *wait) {
+             data = c.data(), what](cl_command_queue queue, WaitList wait) {
               cl_event event = nullptr;
               check(clEnqueueReadBuffer(queue, memory, CL_FALSE, 0, size, data,
-                                        wait ? 1 : 0, wait, &event),
+                                        wait.count, wait.events, &event),
                     "clEnqueueReadBuffer", what);
               return event;
             },
@@ -1096,7 +1261,7 @@ OclStream::Enqueue OclDevice::prepare_dispatch(ShaderDispatchCommand &command) {
   DispatchRecord *raw_record = record.get();
   return {what,
           [raw, raw_record, parameters = std::move(parameters), global, local,
-           what](cl_command_queue queue, const cl_event *wait) {
+           what](cl_command_queue queue, WaitList wait) {
             std::lock_guard lock{raw->mutex};
             for (const KernelArgument &p : parameters)
               check(clSetKernelArg(raw->kernel, p.index, p.bytes.size(),
@@ -1108,14 +1273,14 @@ OclStream::Enqueue OclDevice::prepare_dispatch(ShaderDispatchCommand &command) {
               raw_record->zero = false;
             check(clEnqueueNDRangeKernel(queue, raw->kernel, 3, nullptr,
                                          global.data(), local.data(),
-                                         wait ? 1 : 0, wait, &event),
+                                         wait.count, wait.events, &event),
                   "clEnqueueNDRangeKernel", what);
             if (raw_record)
-              // After the kernel on the in-order queue; a failure to enqueue
-              // it is reported once the kernel has completed.
+              // After the kernel; a failure to enqueue it is reported once
+              // the kernel has completed.
               raw_record->read_status = clEnqueueReadBuffer(
                   queue, raw_record->memory, CL_FALSE, 0, sizeof(Record),
-                  raw_record->host.data(), 0, nullptr, &raw_record->read);
+                  raw_record->host.data(), 1, &event, &raw_record->read);
             return event;
           },
           std::move(keep_alive), std::move(completed)};

@@ -4,8 +4,9 @@
 // platform's compiler (clBuildProgram); built programs are cached in memory.
 // Buffers are cl_mem buffers; images and volumes are cl_mem buffers of
 // tightly packed texels that kernels address themselves (the codegen's ABI,
-// luisa/codegen/opencl/OpenCLCodegen.h). Each stream is an in-order command
-// queue plus a worker thread that waits for each command list to complete,
+// luisa/codegen/opencl/OpenCLCodegen.h). Each stream is an out-of-order
+// command queue, its commands ordered by event wait lists between dependency
+// layers, plus a worker thread that waits for each command list to complete,
 // then releases what the list used and runs its host callbacks. Resources
 // are reference-counted, so a command that was accepted keeps what it uses
 // alive until it has completed. See docs/runtime.md, "OpenCL backend".
@@ -160,19 +161,31 @@ private:
   std::vector<cl_mem> _free;
 };
 
-/// A stream: an in-order command queue and a worker thread that completes
-/// each command list (waits for it, releases what it used, runs its
-/// callbacks) in order.
+/// The events an enqueued command waits for (OpenCL's event wait list).
+struct WaitList {
+  cl_uint count = 0;
+  const cl_event *events = nullptr;
+};
+
+/// A stream: an out-of-order command queue (in order where the device has
+/// none) and a worker thread that completes each command list (waits for it,
+/// releases what it used, runs its callbacks) in order. A list's commands
+/// are enqueued layer by layer (rhi/command_scheduler.h), each command
+/// waiting for the events of the layer before; the first layer waits for
+/// the last layer of the list before, for the callbacks before it (a user
+/// event) and for the events the stream waits on.
 class OclStream {
 public:
-  OclStream(cl_context context, cl_device_id device);
+  OclStream(cl_context context, cl_device_id device, const StreamOption &option);
   ~OclStream();
 
+  [[nodiscard]] bool reorder() const noexcept { return _reorder; }
+
   /// One command, ready to be enqueued: it enqueues itself on `queue`
-  /// after `wait` (null or one event) and returns its event.
+  /// after the events of `wait` and returns its event.
   struct Enqueue {
     std::string what;
-    std::function<cl_event(cl_command_queue queue, const cl_event *wait)> run;
+    std::function<cl_event(cl_command_queue queue, WaitList wait)> run;
     std::vector<std::shared_ptr<void>> keep_alive;
     /// Run by the stream's worker once the command's event completed
     /// without error (null: nothing to do); what it throws becomes the
@@ -180,11 +193,16 @@ public:
     std::function<void()> completed;
   };
 
-  /// Enqueues the commands, then the callbacks after them; throws if an
-  /// OpenCL enqueue call fails (what was enqueued before still completes).
-  void submit(std::vector<Enqueue> commands,
+  /// Enqueues the commands in the layers of `schedule`, then the callbacks
+  /// after them; throws if an OpenCL enqueue call fails (what was enqueued
+  /// before still completes).
+  void submit(std::vector<Enqueue> commands, const CommandSchedule &schedule,
               std::vector<std::function<void()>> callbacks);
   void synchronize();
+  /// A marker after everything submitted so far (the caller owns it).
+  [[nodiscard]] cl_event enqueue_marker();
+  /// What is submitted later waits for `event` (retained here).
+  void wait_for(cl_event event);
 
 private:
   /// What the worker completes: a list's events and callbacks.
@@ -203,14 +221,17 @@ private:
 
   void run();
   void complete(Completion &completion);
+  /// Replaces the events the next command waits for (releasing the old).
+  void set_tail(std::vector<cl_event> events);
 
+  bool _reorder;
   cl_context _context;
   cl_command_queue _command_queue = nullptr;
   /// Serialises submissions, so that lists keep their order.
   std::mutex _submit_mutex;
-  /// The user event the next submitted command waits for (the callbacks of
-  /// an earlier list), or null.
-  cl_event _gate = nullptr;
+  /// The events the next submitted command waits for (one reference each):
+  /// the last layer, the callbacks' gate, waited-for events.
+  std::vector<cl_event> _tail;
 
   std::mutex _mutex;
   std::condition_variable _work, _idle;
@@ -219,6 +240,16 @@ private:
   bool _stop = false;
   std::exception_ptr _error;
   std::thread _worker;
+};
+
+/// A timeline event: the marker of each signal not yet known to be complete.
+struct OclEvent {
+  std::mutex mutex;
+  uint64_t completed = 0;
+  std::map<uint64_t, cl_event> signals;
+  /// Moves completed signals into `completed` (mutex held).
+  void refresh();
+  ~OclEvent();
 };
 
 class OclDevice final : public DeviceInterface {
@@ -235,10 +266,16 @@ public:
                                       uint32_t width, uint32_t height,
                                       uint32_t depth) override;
   void destroy_texture(uint64_t handle) noexcept override;
-  ResourceCreationInfo create_stream() override;
+  ResourceCreationInfo create_stream(const StreamOption &option) override;
   void destroy_stream(uint64_t handle) noexcept override;
   void dispatch(uint64_t stream, CommandList &&list) override;
   void synchronize_stream(uint64_t stream) override;
+  ResourceCreationInfo create_event() override;
+  void destroy_event(uint64_t handle) noexcept override;
+  void signal_event(uint64_t event, uint64_t stream, uint64_t value) override;
+  void wait_event(uint64_t event, uint64_t stream, uint64_t value) override;
+  void synchronize_event(uint64_t event, uint64_t value) override;
+  bool is_event_completed(uint64_t event, uint64_t value) override;
   ResourceCreationInfo create_shader(const ShaderModule &module,
                                      const ShaderOption &option) override;
   void destroy_shader(uint64_t handle) noexcept override;
@@ -312,6 +349,7 @@ private:
   Table<OclTexture> _textures;
   Table<OclStream> _streams;
   Table<OclShader> _shaders;
+  Table<OclEvent> _events;
 };
 
 } // namespace luisa::compute::opencl

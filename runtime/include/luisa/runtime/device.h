@@ -11,6 +11,7 @@
 #pragma once
 
 #include "luisa/runtime/buffer.h"
+#include "luisa/runtime/event.h"
 #include "luisa/runtime/image.h"
 #include "luisa/runtime/shader.h"
 #include "luisa/runtime/stream.h"
@@ -59,8 +60,14 @@ public:
         storage, {width, height, depth}};
   }
 
-  [[nodiscard]] Stream create_stream() {
-    return Stream{_impl, _impl->create_stream().handle};
+  /// A stream; by default its command lists run in dependency layers
+  /// (StreamOption::reorder).
+  [[nodiscard]] Stream create_stream(const StreamOption &option = {}) {
+    return Stream{_impl, _impl->create_stream(option).handle};
+  }
+
+  [[nodiscard]] Event create_event() {
+    return Event{_impl, _impl->create_event().handle};
   }
 
   /// Compiles a Kernel1D/2D/3D (see luisa/dsl/func.h) into a Shader.

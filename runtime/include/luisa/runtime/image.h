@@ -43,10 +43,10 @@ public:
     return texel_count() * pixel_storage_size(_storage);
   }
   [[nodiscard]] std::unique_ptr<TextureUploadCommand> copy_from(const void *data) const {
-    return std::make_unique<TextureUploadCommand>(_handle, data);
+    return std::make_unique<TextureUploadCommand>(_handle, size_bytes(), data);
   }
   [[nodiscard]] std::unique_ptr<TextureDownloadCommand> copy_to(void *data) const {
-    return std::make_unique<TextureDownloadCommand>(_handle, data);
+    return std::make_unique<TextureDownloadCommand>(_handle, size_bytes(), data);
   }
 
 protected:

@@ -21,7 +21,7 @@ class CaptureProxy;
 /// moved-from or default-constructed resource is invalid.
 class Resource {
 public:
-  enum class Tag : uint8_t { BUFFER, TEXTURE, STREAM, SHADER };
+  enum class Tag : uint8_t { BUFFER, TEXTURE, STREAM, SHADER, EVENT };
 
   Resource() noexcept = default;
   Resource(std::shared_ptr<DeviceInterface> device, Tag tag,
@@ -71,6 +71,9 @@ private:
       break;
     case Tag::SHADER:
       _device->destroy_shader(_handle);
+      break;
+    case Tag::EVENT:
+      _device->destroy_event(_handle);
       break;
     }
     _handle = invalid_resource_handle;

@@ -4,14 +4,18 @@
 //          << [&] { std::puts("done"); } << synchronize();
 //
 // Commands written in one expression form one command list, dispatched at
-// the end of the expression (or at a callback or synchronize()). Commands of
-// a stream run in order. Errors a running command raises are rethrown by the
+// the end of the expression (or at a callback, an event or synchronize()).
+// Command lists of a stream run in order; the commands of one list run in
+// dependency layers (rhi/command_scheduler.h): independent commands
+// concurrently, dependent ones in order. Streams run concurrently; events
+// (event.h) order them. Errors a running command raises are rethrown by the
 // stream's next synchronize().
 //
 //===----------------------------------------------------------------------===//
 
 #pragma once
 
+#include "luisa/runtime/event.h"
 #include "luisa/runtime/resource.h"
 
 #include <exception>
@@ -60,6 +64,16 @@ public:
       commit();
       return std::move(*this);
     }
+    Delegate &&operator<<(Event::Signal signal) && {
+      commit();
+      _stream->signal(*signal.event);
+      return std::move(*this);
+    }
+    Delegate &&operator<<(Event::Wait wait) && {
+      commit();
+      _stream->wait(*wait.event);
+      return std::move(*this);
+    }
     Stream &operator<<(SynchronizeToken) && {
       commit();
       _stream->synchronize();
@@ -87,6 +101,14 @@ public:
   Delegate operator<<(std::function<void()> callback) {
     return std::move(Delegate{this} << std::move(callback));
   }
+  Stream &operator<<(Event::Signal signal) {
+    this->signal(*signal.event);
+    return *this;
+  }
+  Stream &operator<<(Event::Wait wait) {
+    this->wait(*wait.event);
+    return *this;
+  }
   Stream &operator<<(CommandList &&list) {
     dispatch(std::move(list));
     return *this;
@@ -100,6 +122,10 @@ public:
   void dispatch(CommandList &&list);
   /// Waits for the queued commands; rethrows the first error they raised.
   void synchronize();
+  /// Queues a signal of the event (see event.h).
+  void signal(const Event &event);
+  /// Queues a wait for the event's latest signal.
+  void wait(const Event &event);
 };
 
 } // namespace luisa::compute

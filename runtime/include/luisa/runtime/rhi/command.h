@@ -96,28 +96,34 @@ private:
 };
 
 /// Host texels (dense, x fastest, in the texture's storage) <-> a whole
-/// image or volume.
+/// image or volume. `size` is the bytes of host memory read or written (the
+/// texture's size, checked by the backend; the scheduler orders host memory
+/// by it).
 class TextureUploadCommand final : public Command {
 public:
-  TextureUploadCommand(uint64_t handle, const void *data) noexcept
-      : Command{Tag::TEXTURE_UPLOAD}, _handle{handle}, _data{data} {}
+  TextureUploadCommand(uint64_t handle, size_t size, const void *data) noexcept
+      : Command{Tag::TEXTURE_UPLOAD}, _handle{handle}, _size{size}, _data{data} {}
   [[nodiscard]] uint64_t handle() const noexcept { return _handle; }
+  [[nodiscard]] size_t size() const noexcept { return _size; }
   [[nodiscard]] const void *data() const noexcept { return _data; }
 
 private:
   uint64_t _handle;
+  size_t _size;
   const void *_data;
 };
 
 class TextureDownloadCommand final : public Command {
 public:
-  TextureDownloadCommand(uint64_t handle, void *data) noexcept
-      : Command{Tag::TEXTURE_DOWNLOAD}, _handle{handle}, _data{data} {}
+  TextureDownloadCommand(uint64_t handle, size_t size, void *data) noexcept
+      : Command{Tag::TEXTURE_DOWNLOAD}, _handle{handle}, _size{size}, _data{data} {}
   [[nodiscard]] uint64_t handle() const noexcept { return _handle; }
+  [[nodiscard]] size_t size() const noexcept { return _size; }
   [[nodiscard]] void *data() const noexcept { return _data; }
 
 private:
   uint64_t _handle;
+  size_t _size;
   void *_data;
 };
 

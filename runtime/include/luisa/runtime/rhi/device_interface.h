@@ -11,6 +11,7 @@
 #pragma once
 
 #include "luisa/runtime/rhi/command.h"
+#include "luisa/runtime/rhi/command_scheduler.h"
 
 #include <array>
 #include <cstdint>
@@ -84,6 +85,12 @@ struct ShaderOption {
   std::vector<ShaderTagSet> tag_sets;
 };
 
+struct StreamOption {
+  /// Run each command list in dependency layers (rhi/command_scheduler.h),
+  /// independent commands concurrently; false runs them strictly in order.
+  bool reorder = command_reordering_default();
+};
+
 class DeviceInterface {
 public:
   virtual ~DeviceInterface() noexcept = default;
@@ -100,7 +107,10 @@ public:
                  uint32_t height, uint32_t depth) = 0;
   virtual void destroy_texture(uint64_t handle) noexcept = 0;
 
-  [[nodiscard]] virtual ResourceCreationInfo create_stream() = 0;
+  /// Streams of one device run concurrently; within a stream, command lists
+  /// run in order, each list's commands in dependency layers.
+  [[nodiscard]] virtual ResourceCreationInfo create_stream(const StreamOption &option) = 0;
+  /// Waits for what the stream has queued, then destroys it.
   virtual void destroy_stream(uint64_t handle) noexcept = 0;
   /// Validates the list and queues it on the stream; throws RuntimeError for
   /// a bad command (nothing of the list runs then).
@@ -108,6 +118,19 @@ public:
   /// Waits for everything queued on the stream; rethrows the first error a
   /// command raised while running.
   virtual void synchronize_stream(uint64_t stream) = 0;
+
+  /// Events order streams: a timeline value that only grows. Signalling
+  /// `value` on a stream sets the event to it once everything queued before
+  /// on that stream has completed (its callbacks included); waiting for
+  /// `value` on a stream holds back what is queued after until the event
+  /// has reached it.
+  [[nodiscard]] virtual ResourceCreationInfo create_event() = 0;
+  virtual void destroy_event(uint64_t handle) noexcept = 0;
+  virtual void signal_event(uint64_t event, uint64_t stream, uint64_t value) = 0;
+  virtual void wait_event(uint64_t event, uint64_t stream, uint64_t value) = 0;
+  /// Blocks the host until the event has reached `value`.
+  virtual void synchronize_event(uint64_t event, uint64_t value) = 0;
+  [[nodiscard]] virtual bool is_event_completed(uint64_t event, uint64_t value) = 0;
 
   /// Compiles a kernel; throws RuntimeError when the module is invalid or
   /// uses what the backend cannot run.
