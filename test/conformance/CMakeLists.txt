@@ -14,6 +14,7 @@ add_executable(luisa-conformance
   integer.cpp
   math.cpp
   matrices.cpp
+  scheduling.cpp
   threads.cpp
   vectors.cpp
 )
