@@ -13,3 +13,7 @@ target_compile_options(luisa-bench-runtime PRIVATE -O3)
 add_executable(luisa-bench-passes passes.cpp)
 target_link_libraries(luisa-bench-passes PRIVATE
   LuisaDSL LuisaRuntime LuisaPasses LuisaIR luisa_compile_options)
+
+add_executable(luisa-bench-scheduling scheduling.cpp)
+target_link_libraries(luisa-bench-scheduling PRIVATE
+  LuisaDSL LuisaRuntime luisa_compile_options benchmark::benchmark)

@@ -12,9 +12,21 @@ add_executable(luisa-dsl-unittests DSLRecordingTest.cpp)
 target_link_libraries(luisa-dsl-unittests PRIVATE LuisaDSL luisa_compile_options GTest::gtest_main)
 gtest_discover_tests(luisa-dsl-unittests PROPERTIES LABELS unit)
 
-add_executable(luisa-runtime-unittests RuntimeTest.cpp ShaderCacheTest.cpp CommandSchedulerTest.cpp)
+# One process of the shared-cache test (ShaderCacheProcessTest.cpp).
+add_executable(luisa-cache-worker cache_worker.cpp)
+target_link_libraries(luisa-cache-worker PRIVATE LuisaDSL LuisaRuntime luisa_compile_options)
+
+add_executable(luisa-runtime-unittests
+  RuntimeTest.cpp
+  ShaderCacheTest.cpp
+  ShaderCacheProcessTest.cpp
+  CommandSchedulerTest.cpp
+)
 target_link_libraries(luisa-runtime-unittests PRIVATE
   LuisaDSL LuisaRuntime luisa_compile_options GTest::gtest_main)
+target_compile_definitions(luisa-runtime-unittests PRIVATE
+  LUISA_CACHE_WORKER="$<TARGET_FILE:luisa-cache-worker>")
+add_dependencies(luisa-runtime-unittests luisa-cache-worker)
 gtest_discover_tests(luisa-runtime-unittests PROPERTIES LABELS unit
   ENVIRONMENT "LUISA_CACHE_DIR=${CMAKE_BINARY_DIR}/luisa-cache")
 
