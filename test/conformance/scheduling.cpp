@@ -236,3 +236,51 @@ TEST_F(Conformance, StreamsWithoutReorderingGiveTheSameResults) {
   for (size_t i = 0; i < out.size(); ++i)
     ASSERT_EQ(out[i], i >= 256 && i < 768 ? 2u : 1u) << i;
 }
+
+namespace {
+
+uint64_t statistic(const std::string &name) {
+  for (const auto &[key, value] : device().impl()->statistics())
+    if (key == name)
+      return value;
+  ADD_FAILURE() << "the backend reports no statistic " << name;
+  return 0;
+}
+
+/// The layers the backend made of `list`.
+uint64_t layers_of(CommandList list) {
+  uint64_t before = statistic("scheduler.layers");
+  stream() << std::move(list) << synchronize();
+  return statistic("scheduler.layers") - before;
+}
+
+} // namespace
+
+TEST_F(Conformance, DisjointRangesRunInOneLayerAndOverlappingOnesDoNot) {
+  Kernel1D increment = [](BufferVar<uint> data) {
+    UInt i = dispatch_id().x;
+    data.write(i, data.read(i) + 1u);
+  };
+  auto shader = device().compile(increment);
+  auto buffer = device().create_buffer<uint>(1024);
+  std::vector<uint32_t> host(1024, 5u), out(1024);
+  // Eight uploads, then eight dispatches, on disjoint ranges: two layers.
+  CommandList disjoint;
+  for (uint32_t i = 0; i < 8; ++i)
+    disjoint << buffer.view(i * 128, 128).copy_from(host.data() + i * 128);
+  for (uint32_t i = 0; i < 8; ++i)
+    disjoint << shader(buffer.view(i * 128, 128)).dispatch(128);
+  EXPECT_EQ(layers_of(disjoint.commit()), 2u);
+  // The same dispatches over ranges that overlap their neighbours: each
+  // waits for the one before.
+  CommandList overlapping;
+  for (uint32_t i = 0; i < 7; ++i)
+    overlapping << shader(buffer.view(i * 128, 192)).dispatch(192);
+  EXPECT_EQ(layers_of(overlapping.commit()), 7u);
+  stream() << buffer.copy_to(out.data()) << synchronize();
+  std::vector<uint32_t> expected(1024, 6u);
+  for (uint32_t d = 0; d < 7; ++d)
+    for (uint32_t i = d * 128; i < d * 128 + 192; ++i)
+      ++expected[i];
+  EXPECT_EQ(out, expected);
+}

@@ -276,6 +276,8 @@ void CpuDevice::dispatch(uint64_t stream_handle, CommandList &&list) {
     scheduler.add(*command);
   }
   CommandSchedule schedule = scheduler.finish();
+  _scheduled_commands += schedule.command_count();
+  _scheduled_layers += schedule.layer_count();
   std::vector<std::function<void()>> jobs;
   jobs.reserve(schedule.layer_count() + list.callbacks().size());
   for (size_t l = 0; l < schedule.layer_count(); ++l) {

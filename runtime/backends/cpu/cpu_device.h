@@ -155,7 +155,9 @@ public:
   /// on-disk cache), "shader_cache.corrupted" (damaged entries rebuilt).
   std::vector<std::pair<std::string, uint64_t>> statistics() const override {
     return {{"shader_cache.loaded", _objects_loaded.load()},
-            {"shader_cache.corrupted", _disk_cache->corrupted()}};
+            {"shader_cache.corrupted", _disk_cache->corrupted()},
+            {"scheduler.commands", _scheduled_commands.load()},
+            {"scheduler.layers", _scheduled_layers.load()}};
   }
 
 private:
@@ -168,6 +170,9 @@ private:
   std::function<void()> prepare_dispatch(ShaderDispatchCommand &command);
 
   uint64_t next_handle() noexcept { return _next_handle.fetch_add(1); }
+
+  /// Commands and layers of every list dispatched (statistics()).
+  std::atomic<uint64_t> _scheduled_commands{0}, _scheduled_layers{0};
 
   std::atomic<uint64_t> _next_handle{1};
   // Declared before the tables: shaders release their code from it.

@@ -735,8 +735,10 @@ void OclDevice::dispatch(uint64_t stream_handle, CommandList &&list) {
     commands.push_back(prepare(*command));
     scheduler.add(*command);
   }
-  stream->submit(std::move(commands), scheduler.finish(),
-                 std::move(list.callbacks()));
+  CommandSchedule schedule = scheduler.finish();
+  _scheduled_commands += schedule.command_count();
+  _scheduled_layers += schedule.layer_count();
+  stream->submit(std::move(commands), schedule, std::move(list.callbacks()));
 }
 
 //===----------------------------------------------------------------------===//

@@ -298,7 +298,9 @@ public:
   [[nodiscard]] const ShaderCache &disk_cache() const noexcept { return *_disk_cache; }
   std::vector<std::pair<std::string, uint64_t>> statistics() const override {
     return {{"shader_cache.loaded", _programs_loaded.load()},
-            {"shader_cache.corrupted", _disk_cache->corrupted()}};
+            {"shader_cache.corrupted", _disk_cache->corrupted()},
+            {"scheduler.commands", _scheduled_commands.load()},
+            {"scheduler.layers", _scheduled_layers.load()}};
   }
   /// How many programs were built, from source or from a cached binary
   /// (not served from the in-memory cache).
@@ -318,6 +320,9 @@ private:
   cl_mem allocate(size_t bytes, const char *what);
 
   uint64_t next_handle() noexcept { return _next_handle.fetch_add(1); }
+
+  /// Commands and layers of every list dispatched (statistics()).
+  std::atomic<uint64_t> _scheduled_commands{0}, _scheduled_layers{0};
 
   std::string _name;
   cl_platform_id _platform = nullptr;

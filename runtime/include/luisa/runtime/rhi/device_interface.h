@@ -143,9 +143,11 @@ public:
     (void)shader;
     return {};
   }
-  /// Counters a backend keeps (e.g. "shader_cache.loaded": shaders whose
-  /// compiled code came from the on-disk shader cache), for tests and
-  /// tools; empty when it keeps none.
+  /// Counters a backend keeps, for tests and tools; empty when it keeps
+  /// none. "shader_cache.loaded": shaders whose compiled code came from the
+  /// on-disk shader cache; "shader_cache.corrupted": damaged entries
+  /// rebuilt; "scheduler.commands" and "scheduler.layers": the commands and
+  /// dependency layers of every command list dispatched so far.
   [[nodiscard]] virtual std::vector<std::pair<std::string, uint64_t>> statistics() const {
     return {};
   }
