@@ -13,6 +13,7 @@
 
 #include "luisa/codegen/cpu/CpuCodegen.h"
 #include "luisa/codegen/opencl/OpenCLCodegen.h"
+#include "luisa/codegen/spirv/SpirvCodegen.h"
 #include "luisa/ir/LuisaDialect.h"
 #include "luisa/ir/ModuleIO.h"
 
@@ -35,6 +36,7 @@ int main(int argc, char **argv) {
   llvm::InitLLVM initLLVM(argc, argv);
   luisa::cpu::registerToLLVMIRTranslation();
   luisa::opencl::registerToOpenCLTranslation();
+  luisa::spirv::registerToSpirvTranslation();
 
   static llvm::cl::opt<std::string> inputFilename(
       llvm::cl::Positional, llvm::cl::desc("<input file>"), llvm::cl::init("-"));

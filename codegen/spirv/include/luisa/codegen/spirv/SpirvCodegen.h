@@ -1,0 +1,128 @@
+//===- SpirvCodegen.h - luisa dialect to SPIR-V for Vulkan ------*- C++ -*-===//
+//
+// The SPIR-V code generator: emits a module of the luisa dialect as a SPIR-V
+// 1.5 binary for Vulkan 1.2 compute, one GLCompute entry point per
+// luisa.kernel (named after the kernel's symbol), callables as functions.
+// The binary is built with glslang's spv::Builder (structured control flow
+// with selection and loop merges; break, continue and return from nested
+// constructs as GLSL has them) and validated in-process by SPIRV-Tools for
+// vulkan1.2 with scalar block layout. See docs/codegen.md, "SPIR-V".
+//
+// The kernel ABI (what a backend binds), descriptor set 0:
+//
+//   binding 0        the argument buffer: a storage buffer (read-only) of
+//                    KernelInfo::argumentBufferSize bytes holding, at each
+//                    argument's ArgumentInfo::offset:
+//                      value of type T  the value in the kernel memory
+//                                       layout (docs/ir.md; bools one byte)
+//                      buffer<T>        two uints: the view's first element
+//                                       and its element count
+//                      image/volume     uint4: width, height, depth and the
+//                                       PixelStorage code (pixel.h)
+//   binding b        for each buffer argument (ArgumentInfo::binding): a
+//                    storage buffer bound to the whole VkBuffer, a runtime
+//                    array of the element type with the element stride of
+//                    the kernel layout;
+//                    for each image/volume argument: a storage image
+//                    (2D or 3D, format Unknown, read and written with
+//                    OpImageRead/OpImageWrite: the device converts texels)
+//                    whose sampled type is float, int or uint as
+//                    ArgumentInfo::pixelKind says; the backend binds a
+//                    VkImageView whose format has that numeric type (for
+//                    int/uint images of BYTE/SHORT/INT storage, the _SINT or
+//                    _UINT format of the storage) in VK_IMAGE_LAYOUT_GENERAL
+//
+// and a push constant block of one uvec4, (dispatch size x, y, z, 0). The
+// layouts need the scalarBlockLayout feature (Vulkan 1.2 core, lavapipe and
+// every desktop driver have it); 8- and 16-bit types need the device's 8-
+// and 16-bit storage features and shaderInt8/Int16/Float16, 64-bit types
+// shaderInt64/Float64 (KernelInfo::capabilities lists what a module uses).
+//
+// The workgroup size is the kernel's block size; the backend dispatches the
+// dispatch size rounded up to whole blocks. Threads beyond the dispatch size
+// return at once in kernels without barriers; a kernel with barriers must be
+// dispatched over whole blocks.
+//
+//===----------------------------------------------------------------------===//
+
+#ifndef LUISA_CODEGEN_SPIRV_SPIRVCODEGEN_H
+#define LUISA_CODEGEN_SPIRV_SPIRVCODEGEN_H
+
+#include "mlir/IR/BuiltinOps.h"
+#include "mlir/Support/LogicalResult.h"
+#include "llvm/ADT/SmallVector.h"
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace luisa::spirv {
+
+struct CodegenOptions {
+  /// Allow reassociation and contraction (no NoContraction decorations).
+  bool fastMath = false;
+  /// Run spirv-opt's performance passes on the validated binary.
+  bool optimize = false;
+  /// Emit OpLine debug locations back to the DSL source.
+  bool debugLocations = true;
+};
+
+/// One argument of a kernel, as the backend binds it.
+struct ArgumentInfo {
+  enum class Kind { Value, Buffer, Image, Volume };
+  Kind kind = Kind::Value;
+  /// Values: the size and alignment of the value in the kernel layout.
+  uint64_t size = 0;
+  uint64_t alignment = 1;
+  /// Buffers: the size of an element in the kernel layout.
+  uint64_t elementStride = 0;
+  /// Images and volumes: how texels are read (0 float, 1 int, 2 uint).
+  unsigned pixelKind = 0;
+  /// The byte offset of the argument's entry in the argument buffer.
+  uint32_t offset = 0;
+  /// Buffers, images and volumes: the descriptor binding of its storage
+  /// buffer or storage image (set 0; binding 0 is the argument buffer).
+  uint32_t binding = 0;
+};
+
+struct KernelInfo {
+  /// The luisa.kernel's symbol, also the entry point's name.
+  std::string name;
+  unsigned dimension = 1;
+  std::array<uint32_t, 3> blockSize{1, 1, 1};
+  bool usesBarrier = false;
+  llvm::SmallVector<ArgumentInfo> arguments;
+  /// Bytes of the argument buffer (at least 16).
+  uint32_t argumentBufferSize = 16;
+  /// Bytes of workgroup (shared) memory the kernel declares.
+  uint64_t sharedMemoryBytes = 0;
+  /// Device features the module needs beyond Vulkan 1.2 compute:
+  /// "Int8", "Int16", "Float16", "Int64", "Float64" (SPIR-V capability
+  /// names).
+  std::vector<std::string> capabilities;
+};
+
+/// Emits `module` (which luisa-expand-math may have run on, or not) as a
+/// SPIR-V binary and validates it. Ops that have no SPIR-V lowering yet
+/// (bindless arrays, ray queries) are reported as errors at the op, through
+/// the context's diagnostic handler, and the translation fails; so does a
+/// module the validator rejects (an internal error, with its message).
+mlir::FailureOr<std::vector<uint32_t>>
+translateToSpirv(mlir::ModuleOp module, const CodegenOptions &options,
+                 llvm::SmallVectorImpl<KernelInfo> *kernels = nullptr);
+
+/// SPIR-V assembly of `binary` (spirv-dis's), or the disassembler's error.
+std::string disassemble(const std::vector<uint32_t> &binary);
+
+/// Validates `binary` for vulkan1.2 with scalar block layout; on failure
+/// returns false and sets `message`.
+bool validate(const std::vector<uint32_t> &binary, std::string &message);
+
+/// Registers `--luisa-to-spirv` with luisa-translate (a binary;
+/// `--luisa-spirv-text` writes the disassembly instead).
+void registerToSpirvTranslation();
+
+} // namespace luisa::spirv
+
+#endif // LUISA_CODEGEN_SPIRV_SPIRVCODEGEN_H

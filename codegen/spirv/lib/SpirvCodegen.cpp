@@ -1,0 +1,1868 @@
+//===- SpirvCodegen.cpp - luisa dialect to SPIR-V for Vulkan --------------===//
+//
+// Emits SPIR-V with glslang's spv::Builder, which builds structured control
+// flow the way GLSL needs it (selection and loop merges, break, continue and
+// return from nested constructs) - the luisa dialect's control flow is the
+// same C-like structured flow. MLIR's spirv dialect was the alternative; its
+// region-based selection and loop ops do not model early exits from nested
+// constructs, so lowering to it would first need a pass that rewrites them
+// (docs/codegen.md, "SPIR-V").
+//
+// Values have two representations, as in the OpenCL generator:
+//
+//   register  what SSA values and variables (Function, Workgroup) hold: bool
+//             for i1, unsigned integers for every integer type (signed ops
+//             interpret them), OpTypeMatrix for matrices, undecorated
+//             arrays and structs
+//   storage   what buffers and the argument buffer hold, with explicit
+//             layout (docs/ir.md): uint8 for i1, matrices as arrays of
+//             column vectors, Offset and ArrayStride decorations
+//
+// Loads and stores of buffers convert between the two.
+//
+// Callables are specialized per kernel and per binding of their resource
+// arguments: resources are global variables in SPIR-V's logical addressing,
+// so a callable's buffer parameter becomes the kernel's variable it is bound
+// to, with the view's offset and size passed as values.
+//
+//===----------------------------------------------------------------------===//
+
+#include "luisa/codegen/spirv/SpirvCodegen.h"
+
+#include "luisa/ir/Layout.h"
+#include "luisa/ir/LuisaDialect.h"
+#include "luisa/ir/LuisaOps.h"
+#include "luisa/ir/ModuleIO.h"
+#include "luisa/passes/Passes.h"
+
+#include "mlir/Dialect/Arith/IR/Arith.h"
+#include "mlir/Dialect/Math/IR/Math.h"
+#include "mlir/Dialect/Vector/IR/VectorOps.h"
+#include "mlir/IR/BuiltinAttributes.h"
+#include "mlir/IR/BuiltinTypes.h"
+#include "mlir/IR/Diagnostics.h"
+#include "mlir/IR/Matchers.h"
+#include "mlir/Pass/PassManager.h"
+#include "mlir/Tools/mlir-translate/Translation.h"
+#include "llvm/ADT/DenseMap.h"
+#include "llvm/ADT/SetVector.h"
+#include "llvm/ADT/TypeSwitch.h"
+#include "llvm/Support/CommandLine.h"
+#include "llvm/Support/raw_ostream.h"
+
+#include <glslang/SPIRV/GLSL.std.450.h>
+#include <glslang/SPIRV/SpvBuilder.h>
+#include <spirv-tools/libspirv.hpp>
+#include <spirv-tools/optimizer.hpp>
+
+#include <map>
+#include <set>
+
+using namespace mlir;
+using namespace luisa::ir;
+
+namespace luisa::spirv {
+
+namespace {
+
+/// A resource argument as the body of a kernel or a callable sees it.
+struct Resource {
+  /// The storage buffer or image variable.
+  spv::Id variable = 0;
+  /// Buffers with float atomics: the same binding viewed as uints.
+  spv::Id uintAlias = 0;
+  /// Buffers: the view's first element and element count (uint).
+  spv::Id offset = 0;
+  spv::Id size = 0;
+  /// Images and volumes: uvec4 (width, height, depth, storage).
+  spv::Id desc = 0;
+  unsigned binding = 0;
+};
+
+/// A reference: a pointer and its storage class.
+struct Ref {
+  spv::Id pointer = 0;
+  spv::StorageClass storage = spv::StorageClassFunction;
+  /// Whether the pointer is an OpVariable (may be passed to a function).
+  bool isVariable = false;
+};
+
+/// What the emission of one function (a kernel or a specialized callable)
+/// keeps.
+struct FunctionState {
+  llvm::DenseMap<Value, spv::Id> values;
+  llvm::DenseMap<Value, Ref> refs;
+  llvm::DenseMap<Value, Resource> resources;
+  /// The innermost breakable constructs: true for a loop, false a switch.
+  llvm::SmallVector<bool> breakables;
+  spv::Id returnType = 0;
+};
+
+/// What one kernel's entry point and its callees share.
+struct KernelState {
+  KernelOp kernel;
+  llvm::SetVector<spv::Id> interface;
+  spv::Id dispatchSizeVar = 0;
+  std::array<uint32_t, 3> blockSize{1, 1, 1};
+};
+
+class Emitter {
+public:
+  Emitter(ModuleOp module, const CodegenOptions &options)
+      : module(module), options(options), builder(spv::Spv_1_5, 0, &logger) {}
+
+  LogicalResult run(std::vector<uint32_t> &binary, SmallVectorImpl<KernelInfo> *kernels);
+
+private:
+  // ---- Types ---------------------------------------------------------------
+  spv::Id regType(Type type);
+  spv::Id storageType(Type type);
+  spv::Id scalarType(Type type, bool storage);
+  bool needsConversion(Type type);
+  spv::Id toStorage(Type type, spv::Id value);
+  spv::Id fromStorage(Type type, spv::Id value);
+  unsigned lanes(Type type) {
+    auto v = dyn_cast<VectorType>(type);
+    return v ? v.getNumElements() : 1;
+  }
+  Type elementOf(Type type) { return getElementTypeOrSelf(type); }
+  bool isBool(Type type) { return elementOf(type).isInteger(1); }
+  bool isFloat(Type type) { return isa<FloatType>(elementOf(type)); }
+  unsigned bits(Type type) { return elementOf(type).getIntOrFloatBitWidth(); }
+  void noteScalar(Type scalar, bool storage);
+
+  // ---- Constants -----------------------------------------------------------
+  spv::Id uintConstant(uint32_t v) { return builder.makeUintConstant(v); }
+  spv::Id scalarConstant(Type type, Attribute attr);
+  spv::Id splat(Type vectorType, spv::Id scalar);
+  spv::Id constantLike(Type type, double floatValue, uint64_t intValue);
+
+  // ---- Functions -----------------------------------------------------------
+  LogicalResult emitKernel(KernelOp kernel, KernelInfo &info);
+  FailureOr<spv::Function *> specialize(CallableOp callable, CallOp call);
+  LogicalResult emitBody(Block &block);
+  LogicalResult emitRegion(Region &region) { return emitBody(region.front()); }
+  LogicalResult emitOp(Operation &op);
+  LogicalResult emitArith(Operation &op);
+  LogicalResult emitMath(Operation &op);
+  LogicalResult emitVector(Operation &op);
+  LogicalResult emitLuisa(Operation &op);
+  LogicalResult emitControlFlow(Operation &op);
+  LogicalResult emitAtomic(AtomicOp op);
+  /// Ends the current block after a terminator (break, continue, return,
+  /// unreachable): what follows in the region is dead.
+  bool terminated() { return builder.getBuildPoint()->isTerminated(); }
+
+  /// OpAccessChain (spv::Builder's own createAccessChain works on its
+  /// internal access-chain state, not on its arguments).
+  spv::Id accessChain(spv::StorageClass storage, spv::Id base,
+                      const std::vector<spv::Id> &indices) {
+    spv::Id type = builder.getDerefTypeId(base);
+    for (spv::Id index : indices)
+      type = builder.isStructType(type)
+                 ? builder.getContainedTypeId(type, int(builder.getConstantScalar(index)))
+                 : builder.getContainedTypeId(type);
+    std::vector<spv::Id> operands{base};
+    operands.insert(operands.end(), indices.begin(), indices.end());
+    return builder.createOp(spv::OpAccessChain, builder.makePointer(storage, type), operands);
+  }
+  spv::Id value(Value v) { return state().values.lookup(v); }
+  void define(Value result, spv::Id id) { state().values[result] = id; }
+  FunctionState &state() { return *states.back(); }
+  spv::Id glsl(int instruction, Type resultType, std::vector<spv::Id> args) {
+    return builder.createBuiltinCall(regType(resultType), glslImport, instruction, args);
+  }
+  spv::Id builtinVar(spv::BuiltIn builtin, const char *name);
+  /// The buffer element pointer for `buffer[index]`.
+  spv::Id bufferElement(Value buffer, Value index, bool asUint = false);
+  spv::Id loadUvec3(spv::Id var) {
+    return builder.createLoad(var, spv::NoPrecision);
+  }
+
+  ModuleOp module;
+  [[maybe_unused]] const CodegenOptions &options;
+  spv::SpvBuildLogger logger;
+  spv::Builder builder;
+  spv::Id glslImport = 0;
+  llvm::DenseMap<Type, spv::Id> regTypes, storageTypes;
+  llvm::SmallVector<std::unique_ptr<FunctionState>> states;
+  KernelState *kernel = nullptr;
+  std::map<std::string, spv::Function *> specializations;
+  std::map<spv::BuiltIn, spv::Id> builtins;
+  std::set<std::string> capabilities;
+  std::string firstError;
+};
+
+// ---------------------------------------------------------------------------
+// Types
+// ---------------------------------------------------------------------------
+
+void Emitter::noteScalar(Type scalar, bool storage) {
+  if (scalar.isInteger(1)) {
+    if (storage) {
+      builder.addCapability(spv::CapabilityInt8);
+      builder.addCapability(spv::CapabilityStorageBuffer8BitAccess);
+      capabilities.insert("Int8");
+    }
+    return;
+  }
+  unsigned width = scalar.getIntOrFloatBitWidth();
+  bool isFloat = isa<FloatType>(scalar);
+  if (width == 8) {
+    builder.addCapability(spv::CapabilityInt8);
+    builder.addCapability(spv::CapabilityStorageBuffer8BitAccess);
+    capabilities.insert("Int8");
+  } else if (width == 16) {
+    builder.addCapability(isFloat ? spv::CapabilityFloat16 : spv::CapabilityInt16);
+    builder.addCapability(spv::CapabilityStorageBuffer16BitAccess);
+    capabilities.insert(isFloat ? "Float16" : "Int16");
+  } else if (width == 64) {
+    builder.addCapability(isFloat ? spv::CapabilityFloat64 : spv::CapabilityInt64);
+    capabilities.insert(isFloat ? "Float64" : "Int64");
+  }
+}
+
+spv::Id Emitter::scalarType(Type type, bool storage) {
+  noteScalar(type, storage);
+  if (type.isInteger(1))
+    return storage ? builder.makeUintType(8) : builder.makeBoolType();
+  if (isa<FloatType>(type))
+    return builder.makeFloatType(type.getIntOrFloatBitWidth());
+  return builder.makeUintType(type.getIntOrFloatBitWidth());
+}
+
+spv::Id Emitter::regType(Type type) {
+  if (auto it = regTypes.find(type); it != regTypes.end())
+    return it->second;
+  spv::Id id = 0;
+  if (auto vector = dyn_cast<VectorType>(type)) {
+    id = builder.makeVectorType(scalarType(vector.getElementType(), false),
+                                vector.getNumElements());
+  } else if (auto matrix = dyn_cast<MatrixType>(type)) {
+    unsigned n = matrix.getDimension();
+    id = builder.makeMatrixType(builder.makeFloatType(32), n, n);
+  } else if (auto array = dyn_cast<ArrayType>(type)) {
+    id = builder.makeArrayType(regType(array.getElementType()),
+                               uintConstant(uint32_t(array.getSize())), 0);
+  } else if (auto structure = dyn_cast<StructType>(type)) {
+    std::vector<spv::Id> members;
+    for (Type member : structure.getMembers())
+      members.push_back(regType(member));
+    id = builder.makeStructType(members, structure.getName().str().c_str());
+  } else {
+    id = scalarType(type, false);
+  }
+  regTypes[type] = id;
+  return id;
+}
+
+spv::Id Emitter::storageType(Type type) {
+  if (auto it = storageTypes.find(type); it != storageTypes.end())
+    return it->second;
+  spv::Id id = 0;
+  if (auto vector = dyn_cast<VectorType>(type)) {
+    id = builder.makeVectorType(scalarType(vector.getElementType(), true),
+                                vector.getNumElements());
+  } else if (auto matrix = dyn_cast<MatrixType>(type)) {
+    VectorType column = matrix.getColumnType();
+    id = builder.makeArrayType(storageType(column), uintConstant(matrix.getDimension()),
+                               int(getTypeLayout(column)->size));
+  } else if (auto array = dyn_cast<ArrayType>(type)) {
+    Type element = array.getElementType();
+    id = builder.makeArrayType(storageType(element), uintConstant(uint32_t(array.getSize())),
+                               int(getTypeLayout(element)->size));
+  } else if (auto structure = dyn_cast<StructType>(type)) {
+    std::vector<spv::Id> members;
+    for (Type member : structure.getMembers())
+      members.push_back(storageType(member));
+    id = builder.makeStructType(members, (structure.getName() + "_storage").str().c_str());
+    for (auto [i, offset] : llvm::enumerate(getStructMemberOffsets(type)))
+      builder.addMemberDecoration(id, unsigned(i), spv::DecorationOffset, int(offset));
+  } else {
+    id = scalarType(type, true);
+  }
+  storageTypes[type] = id;
+  return id;
+}
+
+bool Emitter::needsConversion(Type type) {
+  if (isa<MatrixType>(type))
+    return true;
+  if (auto array = dyn_cast<ArrayType>(type))
+    return needsConversion(array.getElementType());
+  if (auto structure = dyn_cast<StructType>(type))
+    return llvm::any_of(structure.getMembers(), [&](Type t) { return needsConversion(t); });
+  return isBool(type);
+}
+
+spv::Id Emitter::toStorage(Type type, spv::Id v) {
+  if (!needsConversion(type)) {
+    if (isa<ArrayType, StructType>(type))
+      return builder.createUnaryOp(spv::OpCopyLogical, storageType(type), v);
+    return v;
+  }
+  if (isBool(type) && !isa<ArrayType, StructType>(type)) {
+    Type u8 = IntegerType::get(type.getContext(), 8);
+    spv::Id one = builder.makeUint8Constant(1), zero = builder.makeUint8Constant(0);
+    if (auto vector = dyn_cast<VectorType>(type)) {
+      auto u8v = VectorType::get(vector.getShape(), u8);
+      one = splat(u8v, one);
+      zero = splat(u8v, zero);
+    }
+    return builder.createTriOp(spv::OpSelect, storageType(type), v, one, zero);
+  }
+  std::vector<spv::Id> parts;
+  if (auto matrix = dyn_cast<MatrixType>(type)) {
+    for (unsigned c = 0; c < matrix.getDimension(); ++c)
+      parts.push_back(
+          builder.createCompositeExtract(v, regType(matrix.getColumnType()), c));
+  } else if (auto array = dyn_cast<ArrayType>(type)) {
+    Type element = array.getElementType();
+    for (uint64_t i = 0; i < array.getSize(); ++i)
+      parts.push_back(toStorage(
+          element, builder.createCompositeExtract(v, regType(element), unsigned(i))));
+  } else {
+    auto structure = cast<StructType>(type);
+    for (auto [i, member] : llvm::enumerate(structure.getMembers()))
+      parts.push_back(toStorage(
+          member, builder.createCompositeExtract(v, regType(member), unsigned(i))));
+  }
+  return builder.createCompositeConstruct(storageType(type), parts);
+}
+
+spv::Id Emitter::fromStorage(Type type, spv::Id v) {
+  if (!needsConversion(type)) {
+    if (isa<ArrayType, StructType>(type))
+      return builder.createUnaryOp(spv::OpCopyLogical, regType(type), v);
+    return v;
+  }
+  if (isBool(type) && !isa<ArrayType, StructType>(type)) {
+    Type u8 = IntegerType::get(type.getContext(), 8);
+    spv::Id zero = builder.makeUint8Constant(0);
+    if (auto vector = dyn_cast<VectorType>(type))
+      zero = splat(VectorType::get(vector.getShape(), u8), zero);
+    return builder.createBinOp(spv::OpINotEqual, regType(type), v, zero);
+  }
+  std::vector<spv::Id> parts;
+  if (auto matrix = dyn_cast<MatrixType>(type)) {
+    for (unsigned c = 0; c < matrix.getDimension(); ++c)
+      parts.push_back(
+          builder.createCompositeExtract(v, storageType(matrix.getColumnType()), c));
+  } else if (auto array = dyn_cast<ArrayType>(type)) {
+    Type element = array.getElementType();
+    for (uint64_t i = 0; i < array.getSize(); ++i)
+      parts.push_back(fromStorage(
+          element, builder.createCompositeExtract(v, storageType(element), unsigned(i))));
+  } else {
+    auto structure = cast<StructType>(type);
+    for (auto [i, member] : llvm::enumerate(structure.getMembers()))
+      parts.push_back(fromStorage(
+          member, builder.createCompositeExtract(v, storageType(member), unsigned(i))));
+  }
+  return builder.createCompositeConstruct(regType(type), parts);
+}
+
+// ---------------------------------------------------------------------------
+// Constants
+// ---------------------------------------------------------------------------
+
+spv::Id Emitter::splat(Type vectorType, spv::Id scalar) {
+  std::vector<spv::Id> parts(lanes(vectorType), scalar);
+  bool constant = builder.isConstant(scalar);
+  if (constant)
+    return builder.makeCompositeConstant(regType(vectorType), parts);
+  return builder.createCompositeConstruct(regType(vectorType), parts);
+}
+
+spv::Id Emitter::scalarConstant(Type type, Attribute attr) {
+  if (type.isInteger(1))
+    return builder.makeBoolConstant(cast<IntegerAttr>(attr).getValue().getBoolValue());
+  if (auto f = dyn_cast<FloatAttr>(attr)) {
+    unsigned width = type.getIntOrFloatBitWidth();
+    noteScalar(type, false);
+    if (width == 64)
+      return builder.makeDoubleConstant(f.getValueAsDouble());
+    if (width == 16)
+      return builder.makeFloat16Constant(float(f.getValueAsDouble()));
+    return builder.makeFloatConstant(f.getValue().convertToFloat());
+  }
+  uint64_t v = cast<IntegerAttr>(attr).getValue().getZExtValue();
+  noteScalar(type, false);
+  switch (type.getIntOrFloatBitWidth()) {
+  case 8:
+    return builder.makeUint8Constant(unsigned(v & 0xff));
+  case 16:
+    return builder.makeUint16Constant(unsigned(v & 0xffff));
+  case 64:
+    return builder.makeUint64Constant(v);
+  default:
+    return builder.makeUintConstant(uint32_t(v));
+  }
+}
+
+spv::Id Emitter::constantLike(Type type, double floatValue, uint64_t intValue) {
+  Type element = elementOf(type);
+  Attribute attr;
+  if (isa<FloatType>(element))
+    attr = FloatAttr::get(element, floatValue);
+  else
+    attr = IntegerAttr::get(element, APInt(element.getIntOrFloatBitWidth(), intValue));
+  spv::Id scalar = scalarConstant(element, attr);
+  return isa<VectorType>(type) ? splat(type, scalar) : scalar;
+}
+
+// ---------------------------------------------------------------------------
+// Functions
+// ---------------------------------------------------------------------------
+
+spv::Id Emitter::builtinVar(spv::BuiltIn builtin, const char *name) {
+  auto it = builtins.find(builtin);
+  spv::Id var = 0;
+  if (it == builtins.end()) {
+    spv::Id type = builder.makeVectorType(builder.makeUintType(32), 3);
+    var = builder.createVariable(spv::NoPrecision, spv::StorageClassInput, type, name);
+    builder.addDecoration(var, spv::DecorationBuiltIn, int(builtin));
+    builtins[builtin] = var;
+  } else {
+    var = it->second;
+  }
+  kernel->interface.insert(var);
+  return var;
+}
+
+LogicalResult Emitter::emitKernel(KernelOp op, KernelInfo &info) {
+  KernelState kernelState;
+  kernelState.kernel = op;
+  kernel = &kernelState;
+  info.name = op.getSymName().str();
+  info.dimension = op.getDimension();
+  for (auto [i, extent] : llvm::enumerate(op.getBlockSize()))
+    if (i < 3)
+      info.blockSize[i] = uint32_t(extent);
+  kernelState.blockSize = info.blockSize;
+  llvm::DenseMap<Operation *, bool> memo;
+  info.usesBarrier = usesBarrier(op, module, memo);
+
+  spv::Id uint = builder.makeUintType(32);
+  spv::Id uvec2 = builder.makeVectorType(uint, 2), uvec4 = builder.makeVectorType(uint, 4);
+
+  // The argument buffer: one member per argument, at its offset.
+  Block &entry = op.getBody().front();
+  std::vector<spv::Id> members;
+  uint64_t offset = 0;
+  for (BlockArgument argument : entry.getArguments()) {
+    Type type = argument.getType();
+    ArgumentInfo &arg = info.arguments.emplace_back();
+    uint64_t size = 0, alignment = 1;
+    if (auto buffer = dyn_cast<BufferType>(type)) {
+      arg.kind = ArgumentInfo::Kind::Buffer;
+      arg.elementStride = getTypeLayout(buffer.getElementType())->size;
+      members.push_back(uvec2);
+      size = alignment = 8;
+    } else if (auto image = dyn_cast<ImageType>(type)) {
+      arg.kind = ArgumentInfo::Kind::Image;
+      arg.pixelKind = unsigned(image.getPixelKind());
+      members.push_back(uvec4);
+      size = alignment = 16;
+    } else if (auto volume = dyn_cast<VolumeType>(type)) {
+      arg.kind = ArgumentInfo::Kind::Volume;
+      arg.pixelKind = unsigned(volume.getPixelKind());
+      members.push_back(uvec4);
+      size = alignment = 16;
+    } else if (isa<BindlessType, AccelType>(type)) {
+      return op.emitError() << "SPIR-V code generation does not support " << type
+                            << " arguments yet";
+    } else {
+      TypeLayout layout = *getTypeLayout(type);
+      arg.size = size = layout.size;
+      arg.alignment = alignment = layout.alignment;
+      members.push_back(storageType(type));
+    }
+    offset = (offset + alignment - 1) / alignment * alignment;
+    arg.offset = uint32_t(offset);
+    offset += size;
+  }
+  info.argumentBufferSize = uint32_t(std::max<uint64_t>(16, (offset + 15) / 16 * 16));
+  if (members.empty())
+    members.push_back(uvec4);
+  std::string prefix = info.name;
+  spv::Id argumentsType = builder.makeStructType(members, (prefix + "_arguments").c_str());
+  builder.addDecoration(argumentsType, spv::DecorationBlock);
+  for (size_t i = 0; i < info.arguments.size(); ++i) {
+    builder.addMemberDecoration(argumentsType, unsigned(i), spv::DecorationOffset,
+                                int(info.arguments[i].offset));
+    builder.addMemberName(argumentsType, unsigned(i), ("a" + std::to_string(i)).c_str());
+  }
+  if (info.arguments.empty())
+    builder.addMemberDecoration(argumentsType, 0, spv::DecorationOffset, 0);
+  spv::Id argumentsVar = builder.createVariable(spv::NoPrecision, spv::StorageClassStorageBuffer,
+                                                argumentsType, (prefix + "_args").c_str());
+  builder.addDecoration(argumentsVar, spv::DecorationDescriptorSet, 0);
+  builder.addDecoration(argumentsVar, spv::DecorationBinding, 0);
+  builder.addDecoration(argumentsVar, spv::DecorationNonWritable);
+  kernelState.interface.insert(argumentsVar);
+
+  // The dispatch size.
+  spv::Id pushType = builder.makeStructType({uvec4}, (prefix + "_push").c_str());
+  builder.addDecoration(pushType, spv::DecorationBlock);
+  builder.addMemberDecoration(pushType, 0, spv::DecorationOffset, 0);
+  builder.addMemberName(pushType, 0, "dispatch_size");
+  kernelState.dispatchSizeVar = builder.createVariable(
+      spv::NoPrecision, spv::StorageClassPushConstant, pushType, (prefix + "_dispatch").c_str());
+  kernelState.interface.insert(kernelState.dispatchSizeVar);
+
+  // Resource variables, one binding each.
+  std::vector<Resource> resources(entry.getNumArguments());
+  unsigned binding = 1;
+  for (auto [i, argument] : llvm::enumerate(entry.getArguments())) {
+    Type type = argument.getType();
+    if (auto buffer = dyn_cast<BufferType>(type)) {
+      Type element = buffer.getElementType();
+      auto makeVariable = [&](spv::Id elementType, const char *suffix) {
+        spv::Id array = builder.makeRuntimeArray(elementType);
+        builder.addDecoration(array, spv::DecorationArrayStride,
+                              int(getTypeLayout(element)->size));
+        spv::Id block = builder.makeStructType({array}, (prefix + "_buffer" +
+                                                         std::to_string(i) + suffix).c_str());
+        builder.addDecoration(block, spv::DecorationBlock);
+        builder.addMemberDecoration(block, 0, spv::DecorationOffset, 0);
+        spv::Id var = builder.createVariable(
+            spv::NoPrecision, spv::StorageClassStorageBuffer, block,
+            (prefix + "_a" + std::to_string(i) + suffix).c_str());
+        builder.addDecoration(var, spv::DecorationDescriptorSet, 0);
+        builder.addDecoration(var, spv::DecorationBinding, int(binding));
+        kernelState.interface.insert(var);
+        return var;
+      };
+      resources[i].variable = makeVariable(storageType(element), "");
+      bool floatAtomics = false;
+      for (Operation *user : argument.getUsers())
+        if (auto atomic = dyn_cast<AtomicOp>(user))
+          floatAtomics |= atomic.getType().isF32();
+        else if (auto cas = dyn_cast<AtomicCompareExchangeOp>(user))
+          floatAtomics |= cas.getType().isF32();
+        else if (isa<CallOp>(user))
+          floatAtomics |= element.isF32();
+      if (floatAtomics)
+        resources[i].uintAlias = makeVariable(builder.makeUintType(32), "_bits");
+      resources[i].binding = binding;
+      info.arguments[i].binding = binding++;
+    } else if (isa<ImageType, VolumeType>(type)) {
+      bool volume = isa<VolumeType>(type);
+      PixelKind kind = volume ? cast<VolumeType>(type).getPixelKind()
+                              : cast<ImageType>(type).getPixelKind();
+      spv::Id sampled = kind == PixelKind::Float ? builder.makeFloatType(32)
+                        : kind == PixelKind::Int ? builder.makeIntType(32)
+                                                 : builder.makeUintType(32);
+      spv::Id imageType = builder.makeImageType(sampled, volume ? spv::Dim3D : spv::Dim2D,
+                                                false, false, false, 2,
+                                                spv::ImageFormatUnknown);
+      builder.addCapability(spv::CapabilityStorageImageReadWithoutFormat);
+      builder.addCapability(spv::CapabilityStorageImageWriteWithoutFormat);
+      spv::Id var = builder.createVariable(spv::NoPrecision, spv::StorageClassUniformConstant,
+                                           imageType,
+                                           (prefix + "_a" + std::to_string(i)).c_str());
+      builder.addDecoration(var, spv::DecorationDescriptorSet, 0);
+      builder.addDecoration(var, spv::DecorationBinding, int(binding));
+      kernelState.interface.insert(var);
+      resources[i].variable = var;
+      resources[i].binding = binding;
+      info.arguments[i].binding = binding++;
+    }
+  }
+
+  // The entry point.
+  spv::Block *entryBlock = nullptr;
+  spv::Function *function = builder.makeFunctionEntry(
+      spv::NoPrecision, builder.makeVoidType(), info.name.c_str(), {}, {}, {}, &entryBlock);
+  states.push_back(std::make_unique<FunctionState>());
+  FunctionState &fs = state();
+  for (auto [i, argument] : llvm::enumerate(entry.getArguments())) {
+    Type type = argument.getType();
+    auto member = [&](spv::Id memberType) {
+      spv::Id pointer = accessChain(spv::StorageClassStorageBuffer, argumentsVar,
+                                                  {uintConstant(uint32_t(i))});
+      (void)memberType;
+      return builder.createLoad(pointer, spv::NoPrecision);
+    };
+    if (isa<BufferType>(type)) {
+      spv::Id view = member(uvec2);
+      resources[i].offset = builder.createCompositeExtract(view, uint, 0);
+      resources[i].size = builder.createCompositeExtract(view, uint, 1);
+      fs.resources[argument] = resources[i];
+    } else if (isa<ImageType, VolumeType>(type)) {
+      resources[i].desc = member(uvec4);
+      fs.resources[argument] = resources[i];
+    } else {
+      fs.values[argument] = fromStorage(type, member(storageType(type)));
+    }
+  }
+  if (!info.usesBarrier) {
+    // Threads beyond the dispatch size do nothing.
+    spv::Id id = loadUvec3(builtinVar(spv::BuiltInGlobalInvocationId, "luisa_dispatch_id"));
+    spv::Id size = builder.createLoad(
+        accessChain(spv::StorageClassPushConstant, kernelState.dispatchSizeVar,
+                                  {uintConstant(0)}),
+        spv::NoPrecision);
+    size = builder.createRvalueSwizzle(spv::NoPrecision, builder.makeVectorType(uint, 3), size,
+                                       {0, 1, 2});
+    spv::Id outside = builder.createBinOp(spv::OpUGreaterThanEqual,
+                                          builder.makeVectorType(builder.makeBoolType(), 3),
+                                          id, size);
+    spv::Id any = builder.createUnaryOp(spv::OpAny, builder.makeBoolType(), outside);
+    spv::Builder::If guard(any, spv::SelectionControlMaskNone, builder);
+    builder.makeReturn(false);
+    guard.makeEndIf();
+  }
+  if (failed(emitBody(entry)))
+    return failure();
+  if (!terminated())
+    builder.makeReturn(true);
+  builder.leaveFunction();
+  states.pop_back();
+
+  spv::Instruction *entryPoint =
+      builder.addEntryPoint(spv::ExecutionModelGLCompute, function, info.name.c_str());
+  for (spv::Id var : kernelState.interface)
+    entryPoint->addIdOperand(var);
+  builder.addExecutionMode(function, spv::ExecutionModeLocalSize, int(info.blockSize[0]),
+                           int(info.blockSize[1]), int(info.blockSize[2]));
+  for (SharedOp shared : llvm::make_filter_range(
+           llvm::map_range(entry.getOps<SharedOp>(), [](SharedOp s) { return s; }),
+           [](SharedOp) { return true; }))
+    info.sharedMemoryBytes +=
+        getTypeLayout(cast<RefType>(shared.getType()).getPointee())->size;
+  kernel = nullptr;
+  return success();
+}
+
+FailureOr<spv::Function *> Emitter::specialize(CallableOp callable, CallOp call) {
+  // The key: kernel, callable, and the variables its resources are bound to.
+  std::string key = kernel->kernel.getSymName().str() + "/" + callable.getSymName().str();
+  for (Value operand : call.getOperands())
+    if (isa<BufferType, ImageType, VolumeType>(operand.getType())) {
+      const Resource &r = state().resources[operand];
+      key += ":" + std::to_string(r.variable);
+    }
+  if (auto it = specializations.find(key); it != specializations.end())
+    return it->second;
+
+  Block &entry = callable.getBody().front();
+  std::vector<spv::Id> parameters;
+  spv::Id uint = builder.makeUintType(32);
+  for (BlockArgument argument : entry.getArguments()) {
+    Type type = argument.getType();
+    if (isa<BufferType>(type)) {
+      parameters.push_back(uint);
+      parameters.push_back(uint);
+    } else if (isa<ImageType, VolumeType>(type)) {
+      parameters.push_back(builder.makeVectorType(uint, 4));
+    } else if (auto ref = dyn_cast<RefType>(type)) {
+      parameters.push_back(
+          builder.makePointer(spv::StorageClassFunction, regType(ref.getPointee())));
+    } else if (isa<BindlessType, AccelType>(type)) {
+      return callable.emitError() << "SPIR-V code generation does not support " << type
+                                  << " arguments yet";
+    } else {
+      parameters.push_back(regType(type));
+    }
+  }
+  auto results = callable.getResultTypes();
+  spv::Id returnType = results.empty() ? builder.makeVoidType() : regType(results.front());
+  spv::Block *saved = builder.getBuildPoint();
+  spv::Block *entryBlock = nullptr;
+  std::vector<std::vector<spv::Decoration>> precisions(parameters.size());
+  std::string name = callable.getSymName().str();
+  spv::Function *function = builder.makeFunctionEntry(
+      spv::NoPrecision, returnType, name.c_str(), parameters, {}, precisions, &entryBlock);
+  specializations[key] = function;
+
+  auto fs = std::make_unique<FunctionState>();
+  fs->returnType = results.empty() ? 0 : returnType;
+  unsigned p = 0;
+  for (auto [i, argument] : llvm::enumerate(entry.getArguments())) {
+    Type type = argument.getType();
+    if (isa<BufferType>(type)) {
+      Resource r = state().resources[call.getOperand(i)];
+      r.offset = function->getParamId(p++);
+      r.size = function->getParamId(p++);
+      fs->resources[argument] = r;
+    } else if (isa<ImageType, VolumeType>(type)) {
+      Resource r = state().resources[call.getOperand(i)];
+      r.desc = function->getParamId(p++);
+      fs->resources[argument] = r;
+    } else if (isa<RefType>(type)) {
+      fs->refs[argument] = {function->getParamId(p++), spv::StorageClassFunction, true};
+    } else {
+      fs->values[argument] = function->getParamId(p++);
+    }
+  }
+  states.push_back(std::move(fs));
+  LogicalResult result = emitBody(entry);
+  if (succeeded(result) && !terminated()) {
+    if (results.empty())
+      builder.makeReturn(true);
+    else
+      builder.makeStatementTerminator(spv::OpUnreachable, "end");
+  }
+  builder.leaveFunction();
+  states.pop_back();
+  builder.setBuildPoint(saved);
+  if (failed(result))
+    return failure();
+  return function;
+}
+
+LogicalResult Emitter::emitBody(Block &block) {
+  for (Operation &op : block) {
+    if (terminated())
+      break; // the rest of the region is dead after an exit
+    if (failed(emitOp(op)))
+      return failure();
+  }
+  return success();
+}
+
+LogicalResult Emitter::emitOp(Operation &op) {
+  Dialect *dialect = op.getDialect();
+  if (isa_and_nonnull<arith::ArithDialect>(dialect))
+    return emitArith(op);
+  if (isa_and_nonnull<math::MathDialect>(dialect))
+    return emitMath(op);
+  if (isa_and_nonnull<vector::VectorDialect>(dialect))
+    return emitVector(op);
+  if (isa_and_nonnull<LuisaDialect>(dialect))
+    return emitLuisa(op);
+  return op.emitError() << "SPIR-V code generation does not support '" << op.getName() << "'";
+}
+
+// ---------------------------------------------------------------------------
+// arith
+// ---------------------------------------------------------------------------
+
+LogicalResult Emitter::emitArith(Operation &op) {
+  auto operand = [&](unsigned i) { return value(op.getOperand(i)); };
+  auto result = [&]() { return op.getResult(0); };
+  auto resultType = [&]() { return regType(op.getResult(0).getType()); };
+  auto binary = [&](spv::Op code) {
+    define(result(), builder.createBinOp(code, resultType(), operand(0), operand(1)));
+    return success();
+  };
+  auto extended = [&](int instruction) {
+    define(result(), glsl(instruction, result().getType(), {operand(0), operand(1)}));
+    return success();
+  };
+  auto boolType = [&](Type like) {
+    spv::Id b = builder.makeBoolType();
+    return isa<VectorType>(like) ? builder.makeVectorType(b, int(lanes(like))) : b;
+  };
+  auto minimumMaximum = [&](bool isMin) {
+    // NaN if either is NaN; -0 < +0; otherwise the smaller (larger).
+    Type t = result().getType();
+    spv::Id a = operand(0), b = operand(1), bt = boolType(t), rt = resultType();
+    Type bitsType = IntegerType::get(t.getContext(), bits(t));
+    if (auto v = dyn_cast<VectorType>(t))
+      bitsType = VectorType::get(v.getShape(), bitsType);
+    spv::Id ut = regType(bitsType);
+    spv::Id lt = builder.createBinOp(isMin ? spv::OpFOrdLessThan : spv::OpFOrdGreaterThan,
+                                     bt, a, b);
+    spv::Id gt = builder.createBinOp(isMin ? spv::OpFOrdGreaterThan : spv::OpFOrdLessThan,
+                                     bt, a, b);
+    spv::Id eq = builder.createBinOp(spv::OpFOrdEqual, bt, a, b);
+    spv::Id ab = builder.createUnaryOp(spv::OpBitcast, ut, a);
+    spv::Id bb = builder.createUnaryOp(spv::OpBitcast, ut, b);
+    spv::Id tie = builder.createUnaryOp(
+        spv::OpBitcast, rt,
+        builder.createBinOp(isMin ? spv::OpBitwiseOr : spv::OpBitwiseAnd, ut, ab, bb));
+    spv::Id nan = builder.createBinOp(spv::OpFAdd, rt, a, b);
+    spv::Id r = builder.createTriOp(spv::OpSelect, rt, eq, tie, nan);
+    r = builder.createTriOp(spv::OpSelect, rt, gt, b, r);
+    r = builder.createTriOp(spv::OpSelect, rt, lt, a, r);
+    define(result(), r);
+    return success();
+  };
+  auto zeroOne = [&](Type t, bool minusOne) {
+    return std::make_pair(constantLike(t, 0, 0), constantLike(t, minusOne ? -1 : 1,
+                                                                 minusOne ? ~uint64_t{0} : 1));
+  };
+
+  return llvm::TypeSwitch<Operation *, LogicalResult>(&op)
+      .Case([&](arith::ConstantOp c) -> LogicalResult {
+        Type t = c.getType();
+        if (auto dense = dyn_cast<DenseElementsAttr>(c.getValue())) {
+          std::vector<spv::Id> parts;
+          for (Attribute element : dense.getValues<Attribute>())
+            parts.push_back(scalarConstant(elementOf(t), element));
+          define(c.getResult(), builder.makeCompositeConstant(regType(t), parts));
+          return success();
+        }
+        define(c.getResult(), scalarConstant(t, c.getValue()));
+        return success();
+      })
+      .Case([&](arith::AddIOp) { return binary(spv::OpIAdd); })
+      .Case([&](arith::SubIOp) { return binary(spv::OpISub); })
+      .Case([&](arith::MulIOp) { return binary(spv::OpIMul); })
+      .Case([&](arith::DivUIOp) { return binary(spv::OpUDiv); })
+      .Case([&](arith::RemUIOp) { return binary(spv::OpUMod); })
+      .Case([&](arith::DivSIOp) { return binary(spv::OpSDiv); })
+      .Case([&](arith::RemSIOp) { return binary(spv::OpSRem); })
+      .Case([&](arith::AndIOp a) {
+        return binary(isBool(a.getType()) ? spv::OpLogicalAnd : spv::OpBitwiseAnd);
+      })
+      .Case([&](arith::OrIOp o) {
+        return binary(isBool(o.getType()) ? spv::OpLogicalOr : spv::OpBitwiseOr);
+      })
+      .Case([&](arith::XOrIOp x) {
+        return binary(isBool(x.getType()) ? spv::OpLogicalNotEqual : spv::OpBitwiseXor);
+      })
+      .Case([&](arith::ShLIOp) { return binary(spv::OpShiftLeftLogical); })
+      .Case([&](arith::ShRUIOp) { return binary(spv::OpShiftRightLogical); })
+      .Case([&](arith::ShRSIOp) { return binary(spv::OpShiftRightArithmetic); })
+      .Case([&](arith::MinSIOp) { return extended(GLSLstd450SMin); })
+      .Case([&](arith::MaxSIOp) { return extended(GLSLstd450SMax); })
+      .Case([&](arith::MinUIOp) { return extended(GLSLstd450UMin); })
+      .Case([&](arith::MaxUIOp) { return extended(GLSLstd450UMax); })
+      .Case([&](arith::AddFOp) { return binary(spv::OpFAdd); })
+      .Case([&](arith::SubFOp) { return binary(spv::OpFSub); })
+      .Case([&](arith::MulFOp) { return binary(spv::OpFMul); })
+      .Case([&](arith::DivFOp) { return binary(spv::OpFDiv); })
+      .Case([&](arith::RemFOp) { return binary(spv::OpFRem); })
+      .Case([&](arith::MinNumFOp) { return extended(GLSLstd450NMin); })
+      .Case([&](arith::MaxNumFOp) { return extended(GLSLstd450NMax); })
+      .Case([&](arith::MinimumFOp) { return minimumMaximum(true); })
+      .Case([&](arith::MaximumFOp) { return minimumMaximum(false); })
+      .Case([&](arith::NegFOp) {
+        define(result(), builder.createUnaryOp(spv::OpFNegate, resultType(), operand(0)));
+        return success();
+      })
+      .Case([&](arith::CmpIOp c) {
+        using P = arith::CmpIPredicate;
+        spv::Op code = spv::OpIEqual;
+        switch (c.getPredicate()) {
+        case P::eq: code = isBool(c.getLhs().getType()) ? spv::OpLogicalEqual : spv::OpIEqual; break;
+        case P::ne: code = isBool(c.getLhs().getType()) ? spv::OpLogicalNotEqual : spv::OpINotEqual; break;
+        case P::slt: code = spv::OpSLessThan; break;
+        case P::sle: code = spv::OpSLessThanEqual; break;
+        case P::sgt: code = spv::OpSGreaterThan; break;
+        case P::sge: code = spv::OpSGreaterThanEqual; break;
+        case P::ult: code = spv::OpULessThan; break;
+        case P::ule: code = spv::OpULessThanEqual; break;
+        case P::ugt: code = spv::OpUGreaterThan; break;
+        case P::uge: code = spv::OpUGreaterThanEqual; break;
+        }
+        return binary(code);
+      })
+      .Case([&](arith::CmpFOp c) -> LogicalResult {
+        using P = arith::CmpFPredicate;
+        Type t = c.getLhs().getType();
+        spv::Id bt = boolType(t);
+        auto isnan = [&](spv::Id v) { return builder.createUnaryOp(spv::OpIsNan, bt, v); };
+        switch (c.getPredicate()) {
+        case P::OEQ: return binary(spv::OpFOrdEqual);
+        case P::ONE: return binary(spv::OpFOrdNotEqual);
+        case P::OLT: return binary(spv::OpFOrdLessThan);
+        case P::OLE: return binary(spv::OpFOrdLessThanEqual);
+        case P::OGT: return binary(spv::OpFOrdGreaterThan);
+        case P::OGE: return binary(spv::OpFOrdGreaterThanEqual);
+        case P::UEQ: return binary(spv::OpFUnordEqual);
+        case P::UNE: return binary(spv::OpFUnordNotEqual);
+        case P::ULT: return binary(spv::OpFUnordLessThan);
+        case P::ULE: return binary(spv::OpFUnordLessThanEqual);
+        case P::UGT: return binary(spv::OpFUnordGreaterThan);
+        case P::UGE: return binary(spv::OpFUnordGreaterThanEqual);
+        case P::UNO:
+          define(c.getResult(), builder.createBinOp(spv::OpLogicalOr, bt, isnan(operand(0)),
+                                                    isnan(operand(1))));
+          return success();
+        case P::ORD: {
+          spv::Id either = builder.createBinOp(spv::OpLogicalOr, bt, isnan(operand(0)),
+                                               isnan(operand(1)));
+          define(c.getResult(), builder.createUnaryOp(spv::OpLogicalNot, bt, either));
+          return success();
+        }
+        case P::AlwaysTrue:
+        case P::AlwaysFalse: {
+          spv::Id b = builder.makeBoolConstant(c.getPredicate() == P::AlwaysTrue);
+          define(c.getResult(), isa<VectorType>(t) ? splat(c.getType(), b) : b);
+          return success();
+        }
+        }
+        return failure();
+      })
+      .Case([&](arith::SelectOp s) {
+        define(s.getResult(), builder.createTriOp(spv::OpSelect, resultType(), operand(0),
+                                                  operand(1), operand(2)));
+        return success();
+      })
+      .Case([&](arith::ExtUIOp e) {
+        Type from = e.getIn().getType(), to = e.getType();
+        if (isBool(from)) {
+          auto [zero, one] = zeroOne(to, false);
+          define(e.getResult(), builder.createTriOp(spv::OpSelect, resultType(), operand(0), one, zero));
+        } else {
+          define(e.getResult(), builder.createUnaryOp(spv::OpUConvert, resultType(), operand(0)));
+        }
+        return success();
+      })
+      .Case([&](arith::ExtSIOp e) {
+        Type from = e.getIn().getType(), to = e.getType();
+        if (isBool(from)) {
+          auto [zero, minusOne] = zeroOne(to, true);
+          define(e.getResult(), builder.createTriOp(spv::OpSelect, resultType(), operand(0),
+                                                    minusOne, zero));
+        } else {
+          define(e.getResult(), builder.createUnaryOp(spv::OpSConvert, resultType(), operand(0)));
+        }
+        return success();
+      })
+      .Case([&](arith::TruncIOp t) {
+        Type from = t.getIn().getType(), to = t.getType();
+        if (isBool(to)) {
+          auto [zero, one] = zeroOne(from, false);
+          spv::Id low = builder.createBinOp(spv::OpBitwiseAnd, regType(from), operand(0), one);
+          define(t.getResult(), builder.createBinOp(spv::OpINotEqual, resultType(), low, zero));
+        } else {
+          define(t.getResult(), builder.createUnaryOp(spv::OpUConvert, resultType(), operand(0)));
+        }
+        return success();
+      })
+      .Case([&](arith::UIToFPOp c) {
+        Type from = c.getIn().getType();
+        spv::Id v = operand(0);
+        if (isBool(from)) {
+          auto [zero, one] = zeroOne(c.getType(), false);
+          define(c.getResult(), builder.createTriOp(spv::OpSelect, resultType(), v, one, zero));
+          return success();
+        }
+        define(c.getResult(), builder.createUnaryOp(spv::OpConvertUToF, resultType(), v));
+        return success();
+      })
+      .Case([&](arith::SIToFPOp c) {
+        Type from = c.getIn().getType();
+        if (isBool(from)) {
+          auto [zero, minusOne] = zeroOne(c.getType(), true);
+          define(c.getResult(), builder.createTriOp(spv::OpSelect, resultType(), operand(0),
+                                                    minusOne, zero));
+          return success();
+        }
+        define(c.getResult(), builder.createUnaryOp(spv::OpConvertSToF, resultType(), operand(0)));
+        return success();
+      })
+      .Case([&](arith::FPToUIOp) {
+        define(result(), builder.createUnaryOp(spv::OpConvertFToU, resultType(), operand(0)));
+        return success();
+      })
+      .Case([&](arith::FPToSIOp) {
+        define(result(), builder.createUnaryOp(spv::OpConvertFToS, resultType(), operand(0)));
+        return success();
+      })
+      .Case([&](arith::ExtFOp) {
+        define(result(), builder.createUnaryOp(spv::OpFConvert, resultType(), operand(0)));
+        return success();
+      })
+      .Case([&](arith::TruncFOp) {
+        define(result(), builder.createUnaryOp(spv::OpFConvert, resultType(), operand(0)));
+        return success();
+      })
+      .Case([&](arith::BitcastOp) {
+        define(result(), builder.createUnaryOp(spv::OpBitcast, resultType(), operand(0)));
+        return success();
+      })
+      .Default([&](Operation *o) {
+        return o->emitError() << "SPIR-V code generation does not support '" << o->getName()
+                              << "'";
+      });
+}
+
+// ---------------------------------------------------------------------------
+// math
+// ---------------------------------------------------------------------------
+
+LogicalResult Emitter::emitMath(Operation &op) {
+  Type t = op.getResult(0).getType();
+  spv::Id rt = regType(t);
+  auto args = [&]() {
+    std::vector<spv::Id> a;
+    for (Value v : op.getOperands())
+      a.push_back(value(v));
+    return a;
+  };
+  auto call = [&](int instruction) {
+    define(op.getResult(0), glsl(instruction, t, args()));
+    return success();
+  };
+  auto x = [&]() { return value(op.getOperand(0)); };
+  auto one = [&]() { return constantLike(t, 1.0, 1); };
+  /// Integer bit queries are 32-bit in Vulkan: other widths go through
+  /// 32-bit halves or extensions.
+  auto bitQuery = [&](auto emit32) -> LogicalResult {
+    unsigned width = bits(t);
+    if (isa<VectorType>(t) && width != 32)
+      return op.emitError("SPIR-V code generation supports bit counts of vectors of 32-bit integers only");
+    if (width == 32) {
+      define(op.getResult(0), emit32(x(), regType(t)));
+      return success();
+    }
+    Type u32 = IntegerType::get(t.getContext(), 32);
+    spv::Id ut = regType(u32);
+    if (width < 32) {
+      spv::Id wide = builder.createUnaryOp(spv::OpUConvert, ut, x());
+      define(op.getResult(0), builder.createUnaryOp(spv::OpUConvert, rt, emit32(wide, ut, width)));
+      return success();
+    }
+    // 64-bit: from the two halves.
+    spv::Id low = builder.createUnaryOp(spv::OpUConvert, ut, x());
+    spv::Id high = builder.createUnaryOp(
+        spv::OpUConvert, ut,
+        builder.createBinOp(spv::OpShiftRightLogical, rt, x(), builder.makeUint64Constant(32)));
+    define(op.getResult(0), emit32(low, ut, 64, high));
+    return success();
+  };
+  spv::Id u32 = builder.makeUintType(32);
+  auto c32 = [&](uint32_t v) { return builder.makeUintConstant(v); };
+  return llvm::TypeSwitch<Operation *, LogicalResult>(&op)
+      .Case([&](math::SinOp) { return call(GLSLstd450Sin); })
+      .Case([&](math::CosOp) { return call(GLSLstd450Cos); })
+      .Case([&](math::TanOp) { return call(GLSLstd450Tan); })
+      .Case([&](math::AsinOp) { return call(GLSLstd450Asin); })
+      .Case([&](math::AcosOp) { return call(GLSLstd450Acos); })
+      .Case([&](math::AtanOp) { return call(GLSLstd450Atan); })
+      .Case([&](math::Atan2Op) { return call(GLSLstd450Atan2); })
+      .Case([&](math::SinhOp) { return call(GLSLstd450Sinh); })
+      .Case([&](math::CoshOp) { return call(GLSLstd450Cosh); })
+      .Case([&](math::TanhOp) { return call(GLSLstd450Tanh); })
+      .Case([&](math::AsinhOp) { return call(GLSLstd450Asinh); })
+      .Case([&](math::AcoshOp) { return call(GLSLstd450Acosh); })
+      .Case([&](math::AtanhOp) { return call(GLSLstd450Atanh); })
+      .Case([&](math::ExpOp) { return call(GLSLstd450Exp); })
+      .Case([&](math::Exp2Op) { return call(GLSLstd450Exp2); })
+      .Case([&](math::LogOp) { return call(GLSLstd450Log); })
+      .Case([&](math::Log2Op) { return call(GLSLstd450Log2); })
+      .Case([&](math::PowFOp) { return call(GLSLstd450Pow); })
+      .Case([&](math::SqrtOp) { return call(GLSLstd450Sqrt); })
+      .Case([&](math::RsqrtOp) { return call(GLSLstd450InverseSqrt); })
+      .Case([&](math::FloorOp) { return call(GLSLstd450Floor); })
+      .Case([&](math::CeilOp) { return call(GLSLstd450Ceil); })
+      .Case([&](math::RoundEvenOp) { return call(GLSLstd450RoundEven); })
+      .Case([&](math::TruncOp) { return call(GLSLstd450Trunc); })
+      .Case([&](math::FmaOp) { return call(GLSLstd450Fma); })
+      .Case([&](math::AbsFOp) { return call(GLSLstd450FAbs); })
+      .Case([&](math::AbsIOp) { return call(GLSLstd450SAbs); })
+      .Case([&](math::ExpM1Op) {
+        define(op.getResult(0),
+               builder.createBinOp(spv::OpFSub, rt, glsl(GLSLstd450Exp, t, {x()}), one()));
+        return success();
+      })
+      .Case([&](math::Log1pOp) {
+        define(op.getResult(0),
+               glsl(GLSLstd450Log, t, {builder.createBinOp(spv::OpFAdd, rt, x(), one())}));
+        return success();
+      })
+      .Case([&](math::Log10Op) {
+        define(op.getResult(0),
+               builder.createBinOp(spv::OpFMul, rt, glsl(GLSLstd450Log2, t, {x()}),
+                                   constantLike(t, 0.30102999566398119521, 0)));
+        return success();
+      })
+      .Case([&](math::CbrtOp) {
+        spv::Id magnitude = glsl(GLSLstd450Pow, t, {glsl(GLSLstd450FAbs, t, {x()}),
+                                                    constantLike(t, 1.0 / 3.0, 0)});
+        define(op.getResult(0), builder.createBinOp(spv::OpFMul, rt, glsl(GLSLstd450FSign, t, {x()}),
+                                                    magnitude));
+        return success();
+      })
+      .Case([&](math::RoundOp) {
+        // Half away from zero, exactly: trunc, then one more when the
+        // remainder is at least one half.
+        spv::Id truncated = glsl(GLSLstd450Trunc, t, {x()});
+        spv::Id remainder = glsl(GLSLstd450FAbs, t,
+                                 {builder.createBinOp(spv::OpFSub, rt, x(), truncated)});
+        spv::Id bt = isa<VectorType>(t) ? builder.makeVectorType(builder.makeBoolType(), int(lanes(t)))
+                                        : builder.makeBoolType();
+        spv::Id up = builder.createBinOp(spv::OpFOrdGreaterThanEqual, bt, remainder,
+                                         constantLike(t, 0.5, 0));
+        spv::Id away = builder.createBinOp(spv::OpFAdd, rt, truncated, glsl(GLSLstd450FSign, t, {x()}));
+        define(op.getResult(0), builder.createTriOp(spv::OpSelect, rt, up, away, truncated));
+        return success();
+      })
+      .Case([&](math::CopySignOp) {
+        Type bitsType = IntegerType::get(t.getContext(), bits(t));
+        if (auto v = dyn_cast<VectorType>(t))
+          bitsType = VectorType::get(v.getShape(), bitsType);
+        spv::Id ut = regType(bitsType);
+        uint64_t sign = uint64_t{1} << (bits(t) - 1);
+        spv::Id a = builder.createUnaryOp(spv::OpBitcast, ut, value(op.getOperand(0)));
+        spv::Id b = builder.createUnaryOp(spv::OpBitcast, ut, value(op.getOperand(1)));
+        spv::Id mask = constantLike(bitsType, 0, sign), rest = constantLike(bitsType, 0, ~sign);
+        spv::Id r = builder.createBinOp(spv::OpBitwiseOr, ut,
+                                        builder.createBinOp(spv::OpBitwiseAnd, ut, a, rest),
+                                        builder.createBinOp(spv::OpBitwiseAnd, ut, b, mask));
+        define(op.getResult(0), builder.createUnaryOp(spv::OpBitcast, rt, r));
+        return success();
+      })
+      .Case([&](math::CtPopOp) {
+        return bitQuery([&](spv::Id v, spv::Id type, unsigned width = 32, spv::Id high = 0) {
+          (void)width;
+          spv::Id count = builder.createUnaryOp(spv::OpBitCount, type, v);
+          if (high)
+            count = builder.createBinOp(spv::OpIAdd, u32, count,
+                                        builder.createUnaryOp(spv::OpBitCount, u32, high));
+          return count;
+        });
+      })
+      .Case([&](math::CountLeadingZerosOp) {
+        return bitQuery([&](spv::Id v, spv::Id type, unsigned width = 32, spv::Id high = 0) {
+          auto clz32 = [&](spv::Id w, spv::Id wt) {
+            // 31 - FindUMsb, and 32 for zero (FindUMsb gives -1).
+            spv::Id msb = builder.createBuiltinCall(wt, glslImport, GLSLstd450FindUMsb, {w});
+            spv::Id thirtyOne = wt == u32 ? c32(31) : splat(op.getResult(0).getType(), c32(31));
+            return builder.createBinOp(spv::OpISub, wt, thirtyOne, msb);
+          };
+          if (high) {
+            spv::Id h = clz32(high, u32), l = clz32(v, u32);
+            spv::Id highZero = builder.createBinOp(spv::OpIEqual, builder.makeBoolType(), high, c32(0));
+            return builder.createTriOp(spv::OpSelect, u32, highZero,
+                                       builder.createBinOp(spv::OpIAdd, u32, l, c32(32)), h);
+          }
+          spv::Id count = clz32(v, type);
+          if (width < 32)
+            count = builder.createBinOp(spv::OpISub, u32, count, c32(32 - width));
+          return count;
+        });
+      })
+      .Case([&](math::CountTrailingZerosOp) {
+        return bitQuery([&](spv::Id v, spv::Id type, unsigned width = 32, spv::Id high = 0) {
+          auto ctz32 = [&](spv::Id w, spv::Id wt, uint32_t zeroValue) {
+            // FindILsb gives -1 for zero.
+            spv::Id lsb = builder.createBuiltinCall(wt, glslImport, GLSLstd450FindILsb, {w});
+            spv::Id bt = wt == u32 ? builder.makeBoolType()
+                                   : builder.makeVectorType(builder.makeBoolType(), int(lanes(op.getResult(0).getType())));
+            spv::Id zero = wt == u32 ? c32(0) : splat(op.getResult(0).getType(), c32(0));
+            spv::Id z = wt == u32 ? c32(zeroValue) : splat(op.getResult(0).getType(), c32(zeroValue));
+            return builder.createTriOp(spv::OpSelect, wt,
+                                       builder.createBinOp(spv::OpIEqual, bt, w, zero), z, lsb);
+          };
+          if (high) {
+            spv::Id l = ctz32(v, u32, 32), h = ctz32(high, u32, 32);
+            spv::Id lowZero = builder.createBinOp(spv::OpIEqual, builder.makeBoolType(), v, c32(0));
+            return builder.createTriOp(spv::OpSelect, u32, lowZero,
+                                       builder.createBinOp(spv::OpIAdd, u32, h, c32(32)), l);
+          }
+          return ctz32(v, type, width);
+        });
+      })
+      .Default([&](Operation *o) {
+        return o->emitError() << "SPIR-V code generation does not support '" << o->getName()
+                              << "'";
+      });
+}
+
+// ---------------------------------------------------------------------------
+// vector
+// ---------------------------------------------------------------------------
+
+LogicalResult Emitter::emitVector(Operation &op) {
+  return llvm::TypeSwitch<Operation *, LogicalResult>(&op)
+      .Case([&](vector::BroadcastOp b) -> LogicalResult {
+        if (isa<VectorType>(b.getSourceType()))
+          return op.emitError("SPIR-V code generation supports vector.broadcast of scalars only");
+        define(b.getResult(), splat(b.getType(), value(b.getSource())));
+        return success();
+      })
+      .Case([&](vector::SplatOp s) {
+        define(s.getResult(), splat(s.getType(), value(s.getInput())));
+        return success();
+      })
+      .Case([&](vector::FromElementsOp f) {
+        std::vector<spv::Id> parts;
+        for (Value v : f.getElements())
+          parts.push_back(value(v));
+        define(f.getResult(), builder.createCompositeConstruct(regType(f.getType()), parts));
+        return success();
+      })
+      .Case([&](vector::ExtractOp e) -> LogicalResult {
+        if (e.getNumIndices() != 1)
+          return op.emitError("SPIR-V code generation supports 1-D vector.extract only");
+        OpFoldResult position = e.getMixedPosition()[0];
+        spv::Id rt = regType(e.getType());
+        if (auto attr = dyn_cast<Attribute>(position))
+          define(e.getResult(), builder.createCompositeExtract(
+                                    value(e.getVector()), rt,
+                                    unsigned(cast<IntegerAttr>(attr).getInt())));
+        else
+          define(e.getResult(), builder.createVectorExtractDynamic(value(e.getVector()), rt,
+                                                                   value(cast<Value>(position))));
+        return success();
+      })
+      .Case([&](vector::ExtractElementOp e) {
+        define(e.getResult(), builder.createVectorExtractDynamic(
+                                  value(e.getVector()), regType(e.getType()),
+                                  value(e.getPosition())));
+        return success();
+      })
+      .Case([&](vector::InsertOp i) -> LogicalResult {
+        if (i.getNumIndices() != 1)
+          return op.emitError("SPIR-V code generation supports 1-D vector.insert only");
+        OpFoldResult position = i.getMixedPosition()[0];
+        spv::Id rt = regType(i.getType());
+        if (auto attr = dyn_cast<Attribute>(position))
+          define(i.getResult(), builder.createCompositeInsert(
+                                    value(i.getSource()), value(i.getDest()), rt,
+                                    unsigned(cast<IntegerAttr>(attr).getInt())));
+        else
+          define(i.getResult(), builder.createVectorInsertDynamic(
+                                    value(i.getDest()), rt, value(i.getSource()),
+                                    value(cast<Value>(position))));
+        return success();
+      })
+      .Case([&](vector::InsertElementOp i) {
+        define(i.getResult(), builder.createVectorInsertDynamic(
+                                  value(i.getDest()), regType(i.getType()),
+                                  value(i.getSource()), value(i.getPosition())));
+        return success();
+      })
+      .Case([&](vector::ShuffleOp s) {
+        std::vector<spv::IdImmediate> operands{{true, value(s.getV1())},
+                                               {true, value(s.getV2())}};
+        for (Attribute m : s.getMask())
+          operands.push_back({false, unsigned(cast<IntegerAttr>(m).getInt())});
+        define(s.getResult(),
+               builder.createOp(spv::OpVectorShuffle, regType(s.getResultVectorType()), operands));
+        return success();
+      })
+      .Case([&](vector::FMAOp f) {
+        define(f.getResult(), glsl(GLSLstd450Fma, f.getType(),
+                                   {value(f.getLhs()), value(f.getRhs()), value(f.getAcc())}));
+        return success();
+      })
+      .Case([&](vector::ReductionOp r) -> LogicalResult {
+        if (r.getAcc())
+          return op.emitError("SPIR-V code generation does not support vector.reduction with an accumulator");
+        Type source = r.getSourceVectorType();
+        Type element = elementOf(source);
+        spv::Id et = regType(element);
+        spv::Id v = value(r.getVector());
+        auto at = [&](unsigned i) { return builder.createCompositeExtract(v, et, i); };
+        using K = vector::CombiningKind;
+        spv::Id e = at(0);
+        for (unsigned i = 1; i < lanes(source); ++i) {
+          spv::Id x = at(i);
+          auto bin = [&](spv::Op code) { return builder.createBinOp(code, et, e, x); };
+          auto ext = [&](int instruction) {
+            return builder.createBuiltinCall(et, glslImport, instruction, {e, x});
+          };
+          switch (r.getKind()) {
+          case K::ADD: e = bin(isFloat(element) ? spv::OpFAdd : spv::OpIAdd); break;
+          case K::MUL: e = bin(isFloat(element) ? spv::OpFMul : spv::OpIMul); break;
+          case K::MINUI: e = ext(GLSLstd450UMin); break;
+          case K::MAXUI: e = ext(GLSLstd450UMax); break;
+          case K::MINSI: e = ext(GLSLstd450SMin); break;
+          case K::MAXSI: e = ext(GLSLstd450SMax); break;
+          case K::MINNUMF: e = ext(GLSLstd450NMin); break;
+          case K::MAXNUMF: e = ext(GLSLstd450NMax); break;
+          case K::AND: e = bin(isBool(element) ? spv::OpLogicalAnd : spv::OpBitwiseAnd); break;
+          case K::OR: e = bin(isBool(element) ? spv::OpLogicalOr : spv::OpBitwiseOr); break;
+          case K::XOR: e = bin(isBool(element) ? spv::OpLogicalNotEqual : spv::OpBitwiseXor); break;
+          default:
+            return op.emitError("SPIR-V code generation does not support this reduction kind");
+          }
+        }
+        define(r.getResult(), e);
+        return success();
+      })
+      .Default([&](Operation *o) {
+        return o->emitError() << "SPIR-V code generation does not support '" << o->getName()
+                              << "'";
+      });
+}
+
+// ---------------------------------------------------------------------------
+// luisa
+// ---------------------------------------------------------------------------
+
+spv::Id Emitter::bufferElement(Value buffer, Value index, bool asUint) {
+  const Resource &r = state().resources[buffer];
+  spv::Id uint = builder.makeUintType(32);
+  spv::Id i = value(index);
+  spv::Id element = builder.createBinOp(spv::OpIAdd, uint, r.offset, i);
+  return accessChain(spv::StorageClassStorageBuffer,
+                                   asUint ? r.uintAlias : r.variable,
+                                   {uintConstant(0), element});
+}
+
+LogicalResult Emitter::emitAtomic(AtomicOp a) {
+  Type t = a.getType();
+  spv::Id rt = regType(t);
+  spv::Id scope = uintConstant(spv::ScopeDevice);
+  spv::Id semantics = uintConstant(spv::MemorySemanticsMaskNone);
+  using K = AtomicKind;
+  K kind = a.getKind();
+  if (t.isInteger(64)) {
+    builder.addCapability(spv::CapabilityInt64Atomics);
+    capabilities.insert("Int64Atomics");
+  }
+  if (!t.isF32()) {
+    spv::Op code = spv::OpAtomicIAdd;
+    switch (kind) {
+    case K::Exchange: code = spv::OpAtomicExchange; break;
+    case K::Add: code = spv::OpAtomicIAdd; break;
+    case K::Sub: code = spv::OpAtomicISub; break;
+    case K::And: code = spv::OpAtomicAnd; break;
+    case K::Or: code = spv::OpAtomicOr; break;
+    case K::Xor: code = spv::OpAtomicXor; break;
+    case K::Min: code = spv::OpAtomicSMin; break;
+    case K::Max: code = spv::OpAtomicSMax; break;
+    case K::UMin: code = spv::OpAtomicUMin; break;
+    case K::UMax: code = spv::OpAtomicUMax; break;
+    }
+    spv::Id pointer = bufferElement(a.getBuffer(), a.getIndex());
+    define(a.getResult(), builder.createOp(code, rt, {pointer, scope, semantics, value(a.getValue())}));
+    return success();
+  }
+  // Floats: a compare-exchange loop on the bits.
+  spv::Id uint = builder.makeUintType(32);
+  spv::Id pointer = bufferElement(a.getBuffer(), a.getIndex(), /*asUint=*/true);
+  if (kind == K::Exchange) {
+    spv::Id bitsValue = builder.createUnaryOp(spv::OpBitcast, uint, value(a.getValue()));
+    spv::Id old = builder.createOp(spv::OpAtomicExchange, uint, {pointer, scope, semantics, bitsValue});
+    define(a.getResult(), builder.createUnaryOp(spv::OpBitcast, rt, old));
+    return success();
+  }
+  spv::Id resultVar = builder.createVariable(spv::NoPrecision, spv::StorageClassFunction, rt, "old");
+  spv::Builder::LoopBlocks &blocks = builder.makeNewLoop();
+  builder.createBranch(&blocks.head);
+  builder.setBuildPoint(&blocks.head);
+  builder.createLoopMerge(&blocks.merge, &blocks.continue_target, spv::LoopControlMaskNone, {});
+  builder.createBranch(&blocks.body);
+  builder.setBuildPoint(&blocks.body);
+  spv::Id expectedBits = builder.createOp(spv::OpAtomicLoad, uint, {pointer, scope, semantics});
+  spv::Id expected = builder.createUnaryOp(spv::OpBitcast, rt, expectedBits);
+  spv::Id operand = value(a.getValue());
+  spv::Id desired = 0;
+  switch (kind) {
+  case K::Add: desired = builder.createBinOp(spv::OpFAdd, rt, expected, operand); break;
+  case K::Sub: desired = builder.createBinOp(spv::OpFSub, rt, expected, operand); break;
+  case K::Min: desired = builder.createBuiltinCall(rt, glslImport, GLSLstd450NMin, {expected, operand}); break;
+  case K::Max: desired = builder.createBuiltinCall(rt, glslImport, GLSLstd450NMax, {expected, operand}); break;
+  default:
+    return a.emitError("this atomic operation does not apply to floats");
+  }
+  spv::Id desiredBits = builder.createUnaryOp(spv::OpBitcast, uint, desired);
+  spv::Id found = builder.createOp(spv::OpAtomicCompareExchange, uint,
+                                   {pointer, scope, semantics, semantics, desiredBits, expectedBits});
+  builder.createStore(expected, resultVar);
+  spv::Id done = builder.createBinOp(spv::OpIEqual, builder.makeBoolType(), found, expectedBits);
+  builder.createConditionalBranch(done, &blocks.merge, &blocks.continue_target);
+  builder.setBuildPoint(&blocks.continue_target);
+  builder.createBranch(&blocks.head);
+  builder.closeLoop();
+  builder.setBuildPoint(&blocks.merge);
+  define(a.getResult(), builder.createLoad(resultVar, spv::NoPrecision));
+  return success();
+}
+
+PixelKind pixelKindOf(Type imageType) {
+  if (auto volume = dyn_cast<VolumeType>(imageType))
+    return volume.getPixelKind();
+  return cast<ImageType>(imageType).getPixelKind();
+}
+
+LogicalResult Emitter::emitLuisa(Operation &op) {
+  spv::Id uint = builder.makeUintType(32);
+  spv::Id uvec3 = builder.makeVectorType(uint, 3);
+  auto ref = [&](Value v) { return state().refs.lookup(v); };
+  return llvm::TypeSwitch<Operation *, LogicalResult>(&op)
+      .Case([&](VarOp v) {
+        Type pointee = cast<RefType>(v.getType()).getPointee();
+        spv::Id var = builder.createVariable(spv::NoPrecision, spv::StorageClassFunction,
+                                             regType(pointee), nullptr,
+                                             v.getInit() ? spv::NoResult
+                                                         : builder.makeNullConstant(regType(pointee)));
+        if (v.getInit())
+          builder.createStore(value(v.getInit()), var);
+        state().refs[v.getResult()] = {var, spv::StorageClassFunction, true};
+        return success();
+      })
+      .Case([&](SharedOp s) {
+        Type pointee = cast<RefType>(s.getType()).getPointee();
+        spv::Id var = builder.createVariable(spv::NoPrecision, spv::StorageClassWorkgroup,
+                                             regType(pointee), "shared");
+        kernel->interface.insert(var);
+        state().refs[s.getResult()] = {var, spv::StorageClassWorkgroup, false};
+        return success();
+      })
+      .Case([&](LoadOp l) {
+        define(l.getResult(), builder.createLoad(ref(l.getRef()).pointer, spv::NoPrecision));
+        return success();
+      })
+      .Case([&](StoreOp s) {
+        builder.createStore(value(s.getValue()), ref(s.getRef()).pointer);
+        return success();
+      })
+      .Case([&](MemberOp m) {
+        Ref base = ref(m.getBase());
+        spv::Id pointer = accessChain(base.storage, base.pointer,
+                                                    {uintConstant(unsigned(m.getIndex()))});
+        state().refs[m.getResult()] = {pointer, base.storage, false};
+        return success();
+      })
+      .Case([&](IndexOp i) {
+        Ref base = ref(i.getBase());
+        spv::Id pointer = accessChain(base.storage, base.pointer, {value(i.getIndex())});
+        state().refs[i.getResult()] = {pointer, base.storage, false};
+        return success();
+      })
+      .Case([&](MakeOp m) {
+        std::vector<spv::Id> parts;
+        for (Value member : m.getMembers())
+          parts.push_back(value(member));
+        define(m.getResult(), builder.createCompositeConstruct(regType(m.getType()), parts));
+        return success();
+      })
+      .Case([&](ExtractOp e) {
+        define(e.getResult(), builder.createCompositeExtract(
+                                  value(e.getAggregate()), regType(e.getType()),
+                                  unsigned(e.getIndex())));
+        return success();
+      })
+      .Case([&](InsertOp i) {
+        define(i.getResult(), builder.createCompositeInsert(
+                                  value(i.getValue()), value(i.getAggregate()),
+                                  regType(i.getType()), unsigned(i.getIndex())));
+        return success();
+      })
+      .Case([&](DispatchIdOp d) {
+        define(d.getResult(), loadUvec3(builtinVar(spv::BuiltInGlobalInvocationId, "luisa_dispatch_id")));
+        return success();
+      })
+      .Case([&](ThreadIdOp d) {
+        define(d.getResult(), loadUvec3(builtinVar(spv::BuiltInLocalInvocationId, "luisa_thread_id")));
+        return success();
+      })
+      .Case([&](BlockIdOp d) {
+        define(d.getResult(), loadUvec3(builtinVar(spv::BuiltInWorkgroupId, "luisa_block_id")));
+        return success();
+      })
+      .Case([&](BlockSizeOp d) {
+        auto b = kernel->blockSize;
+        define(d.getResult(), builder.makeCompositeConstant(
+                                  uvec3, {uintConstant(b[0]), uintConstant(b[1]), uintConstant(b[2])}));
+        return success();
+      })
+      .Case([&](DispatchSizeOp d) {
+        spv::Id size = builder.createLoad(
+            accessChain(spv::StorageClassPushConstant, kernel->dispatchSizeVar,
+                                      {uintConstant(0)}),
+            spv::NoPrecision);
+        define(d.getResult(), builder.createRvalueSwizzle(spv::NoPrecision, uvec3, size, {0, 1, 2}));
+        return success();
+      })
+      .Case([&](BarrierOp) {
+        builder.createControlBarrier(spv::ScopeWorkgroup, spv::ScopeWorkgroup,
+                                     spv::MemorySemanticsMask(spv::MemorySemanticsAcquireReleaseMask |
+                                                              spv::MemorySemanticsWorkgroupMemoryMask |
+                                                              spv::MemorySemanticsUniformMemoryMask));
+        return success();
+      })
+      .Case([&](BufferReadOp r) {
+        spv::Id loaded = builder.createLoad(bufferElement(r.getBuffer(), r.getIndex()), spv::NoPrecision);
+        define(r.getResult(), fromStorage(r.getType(), loaded));
+        return success();
+      })
+      .Case([&](BufferWriteOp w) {
+        builder.createStore(toStorage(w.getValue().getType(), value(w.getValue())),
+                            bufferElement(w.getBuffer(), w.getIndex()));
+        return success();
+      })
+      .Case([&](BufferSizeOp s) {
+        define(s.getResult(), state().resources[s.getBuffer()].size);
+        return success();
+      })
+      .Case([&](AtomicOp a) { return emitAtomic(a); })
+      .Case([&](AtomicCompareExchangeOp a) {
+        Type t = a.getType();
+        spv::Id scope = uintConstant(spv::ScopeDevice);
+        spv::Id semantics = uintConstant(spv::MemorySemanticsMaskNone);
+        if (t.isF32()) {
+          spv::Id pointer = bufferElement(a.getBuffer(), a.getIndex(), true);
+          spv::Id expected = builder.createUnaryOp(spv::OpBitcast, uint, value(a.getExpected()));
+          spv::Id desired = builder.createUnaryOp(spv::OpBitcast, uint, value(a.getDesired()));
+          spv::Id old = builder.createOp(spv::OpAtomicCompareExchange, uint,
+                                         {pointer, scope, semantics, semantics, desired, expected});
+          define(a.getResult(), builder.createUnaryOp(spv::OpBitcast, regType(t), old));
+          return success();
+        }
+        if (t.isInteger(64)) {
+          builder.addCapability(spv::CapabilityInt64Atomics);
+          capabilities.insert("Int64Atomics");
+        }
+        spv::Id pointer = bufferElement(a.getBuffer(), a.getIndex());
+        define(a.getResult(), builder.createOp(spv::OpAtomicCompareExchange, regType(t),
+                                               {pointer, scope, semantics, semantics,
+                                                value(a.getDesired()), value(a.getExpected())}));
+        return success();
+      })
+      .Case([&](ImageReadOp r) {
+        const Resource &res = state().resources[r.getImage()];
+        spv::Id image = builder.createLoad(res.variable, spv::NoPrecision);
+        // int images read ivec4 (the view's numeric type), registers are
+        // unsigned.
+        bool isInt = pixelKindOf(r.getImage().getType()) == PixelKind::Int;
+        spv::Id ivec4 = builder.makeVectorType(builder.makeIntType(32), 4);
+        spv::Id texel = builder.createBinOp(spv::OpImageRead, isInt ? ivec4 : regType(r.getType()),
+                                            image, value(r.getCoord()));
+        if (isInt)
+          texel = builder.createUnaryOp(spv::OpBitcast, regType(r.getType()), texel);
+        define(r.getResult(), texel);
+        return success();
+      })
+      .Case([&](ImageWriteOp w) {
+        const Resource &res = state().resources[w.getImage()];
+        spv::Id image = builder.createLoad(res.variable, spv::NoPrecision);
+        spv::Id texel = value(w.getValue());
+        if (pixelKindOf(w.getImage().getType()) == PixelKind::Int)
+          texel = builder.createUnaryOp(spv::OpBitcast,
+                                        builder.makeVectorType(builder.makeIntType(32), 4), texel);
+        builder.createNoResultOp(spv::OpImageWrite, {image, value(w.getCoord()), texel});
+        return success();
+      })
+      .Case([&](ImageSizeOp s) {
+        const Resource &res = state().resources[s.getImage()];
+        bool volume = isa<VolumeType>(s.getImage().getType());
+        std::vector<unsigned> channels = volume ? std::vector<unsigned>{0, 1, 2}
+                                                : std::vector<unsigned>{0, 1};
+        define(s.getResult(), builder.createRvalueSwizzle(spv::NoPrecision, regType(s.getType()),
+                                                          res.desc, channels));
+        return success();
+      })
+      .Case([&](IsNanOp i) {
+        define(i.getResult(), builder.createUnaryOp(spv::OpIsNan, regType(i.getType()),
+                                                    value(i.getOperand())));
+        return success();
+      })
+      .Case([&](IsInfOp i) {
+        define(i.getResult(), builder.createUnaryOp(spv::OpIsInf, regType(i.getType()),
+                                                    value(i.getOperand())));
+        return success();
+      })
+      .Case([&](AnyOp a) {
+        define(a.getResult(), builder.createUnaryOp(spv::OpAny, builder.makeBoolType(),
+                                                    value(a.getOperand())));
+        return success();
+      })
+      .Case([&](AllOp a) {
+        define(a.getResult(), builder.createUnaryOp(spv::OpAll, builder.makeBoolType(),
+                                                    value(a.getOperand())));
+        return success();
+      })
+      .Case([&](CallOp c) -> LogicalResult {
+        auto callee = module.lookupSymbol<CallableOp>(c.getCalleeAttr());
+        FailureOr<spv::Function *> function = specialize(callee, c);
+        if (failed(function))
+          return failure();
+        std::vector<spv::Id> args;
+        // By-reference arguments that are not whole local variables go
+        // through a temporary (logical addressing passes only variables).
+        llvm::SmallVector<std::pair<spv::Id, spv::Id>> copyBack;
+        for (Value v : c.getOperands()) {
+          Type t = v.getType();
+          if (isa<BufferType>(t)) {
+            const Resource &r = state().resources[v];
+            args.push_back(r.offset);
+            args.push_back(r.size);
+          } else if (isa<ImageType, VolumeType>(t)) {
+            args.push_back(state().resources[v].desc);
+          } else if (auto refType = dyn_cast<RefType>(t)) {
+            Ref r = ref(v);
+            if (r.isVariable && r.storage == spv::StorageClassFunction) {
+              args.push_back(r.pointer);
+            } else {
+              spv::Id temporary = builder.createVariable(
+                  spv::NoPrecision, spv::StorageClassFunction, regType(refType.getPointee()), "arg");
+              builder.createStore(builder.createLoad(r.pointer, spv::NoPrecision), temporary);
+              args.push_back(temporary);
+              copyBack.push_back({temporary, r.pointer});
+            }
+          } else {
+            args.push_back(value(v));
+          }
+        }
+        spv::Id result = builder.createFunctionCall(*function, args);
+        for (auto [temporary, target] : copyBack)
+          builder.createStore(builder.createLoad(temporary, spv::NoPrecision), target);
+        if (c.getNumResults() != 0)
+          define(c.getResult(0), result);
+        return success();
+      })
+      .Case([&](AssumeOp) { return success(); })
+      .Case([&](YieldOp) { return success(); })
+      .Default([&](Operation *o) { return emitControlFlow(*o); });
+}
+
+LogicalResult Emitter::emitControlFlow(Operation &op) {
+  return llvm::TypeSwitch<Operation *, LogicalResult>(&op)
+      .Case([&](ReturnOp r) {
+        if (r.getNumOperands() == 0)
+          builder.makeReturn(false);
+        else
+          builder.makeReturn(false, value(r.getOperand(0)));
+        return success();
+      })
+      .Case([&](UnreachableOp) {
+        builder.makeStatementTerminator(spv::OpUnreachable, "post-unreachable");
+        return success();
+      })
+      .Case([&](BreakOp) {
+        if (state().breakables.back())
+          builder.createLoopExit();
+        else
+          builder.addSwitchBreak();
+        return success();
+      })
+      .Case([&](ContinueOp) {
+        builder.createLoopContinue();
+        return success();
+      })
+      .Case([&](IfOp i) -> LogicalResult {
+        spv::Builder::If ifBuilder(value(i.getCondition()), spv::SelectionControlMaskNone, builder);
+        if (failed(emitRegion(i.getThenRegion())))
+          return failure();
+        if (!i.getElseRegion().empty()) {
+          ifBuilder.makeBeginElse();
+          if (failed(emitRegion(i.getElseRegion())))
+            return failure();
+        }
+        ifBuilder.makeEndIf();
+        return success();
+      })
+      .Case([&](LoopOp l) -> LogicalResult {
+        spv::Builder::LoopBlocks &blocks = builder.makeNewLoop();
+        builder.createBranch(&blocks.head);
+        builder.setBuildPoint(&blocks.head);
+        builder.createLoopMerge(&blocks.merge, &blocks.continue_target,
+                                spv::LoopControlMaskNone, {});
+        builder.createBranch(&blocks.body);
+        builder.setBuildPoint(&blocks.body);
+        state().breakables.push_back(true);
+        LogicalResult result = emitRegion(l.getBody());
+        state().breakables.pop_back();
+        if (failed(result))
+          return failure();
+        if (!terminated())
+          builder.createBranch(&blocks.continue_target);
+        builder.setBuildPoint(&blocks.continue_target);
+        builder.createBranch(&blocks.head);
+        builder.closeLoop();
+        builder.setBuildPoint(&blocks.merge);
+        return success();
+      })
+      .Case([&](ForOp f) -> LogicalResult {
+        Type t = f.getLowerBound().getType();
+        spv::Id rt = regType(t);
+        spv::Id bt = builder.makeBoolType();
+        spv::Id counter = builder.createVariable(spv::NoPrecision, spv::StorageClassFunction, rt, "i");
+        builder.createStore(value(f.getLowerBound()), counter);
+        spv::Id ub = value(f.getUpperBound()), step = value(f.getStep());
+        bool isUnsigned = f.getIsUnsigned();
+        spv::Builder::LoopBlocks &blocks = builder.makeNewLoop();
+        builder.createBranch(&blocks.head);
+        builder.setBuildPoint(&blocks.head);
+        builder.createLoopMerge(&blocks.merge, &blocks.continue_target,
+                                spv::LoopControlMaskNone, {});
+        // The merge instruction must end the header: the test has a block
+        // of its own.
+        spv::Block &test = builder.makeNewBlock();
+        builder.createBranch(&test);
+        builder.setBuildPoint(&test);
+        spv::Id i = builder.createLoad(counter, spv::NoPrecision);
+        auto less = [&](spv::Id a, spv::Id b) {
+          return builder.createBinOp(isUnsigned ? spv::OpULessThan : spv::OpSLessThan, bt, a, b);
+        };
+        spv::Id condition;
+        APInt constantStep;
+        if (matchPattern(f.getStep(), m_ConstantInt(&constantStep))) {
+          condition = constantStep.isNegative() ? less(ub, i) : less(i, ub);
+        } else {
+          spv::Id positive = builder.createBinOp(spv::OpSGreaterThan, bt, step,
+                                                 constantLike(t, 0, 0));
+          condition = builder.createTriOp(spv::OpSelect, bt, positive, less(i, ub), less(ub, i));
+        }
+        builder.createConditionalBranch(condition, &blocks.body, &blocks.merge);
+        builder.setBuildPoint(&blocks.body);
+        define(f.getInductionVar(), i);
+        state().breakables.push_back(true);
+        LogicalResult result = emitRegion(f.getBody());
+        state().breakables.pop_back();
+        if (failed(result))
+          return failure();
+        if (!terminated())
+          builder.createBranch(&blocks.continue_target);
+        builder.setBuildPoint(&blocks.continue_target);
+        builder.createStore(builder.createBinOp(spv::OpIAdd, rt,
+                                                builder.createLoad(counter, spv::NoPrecision), step),
+                            counter);
+        builder.createBranch(&blocks.head);
+        builder.closeLoop();
+        builder.setBuildPoint(&blocks.merge);
+        return success();
+      })
+      .Case([&](SwitchOp s) -> LogicalResult {
+        Type t = s.getValue().getType();
+        unsigned width = bits(t);
+        if (width > 32)
+          return op.emitError("SPIR-V code generation supports switches on integers of at most 32 bits");
+        // Narrow selectors are widened; their case values wrap the same way.
+        spv::Id selector = value(s.getValue());
+        uint64_t mask = width == 32 ? 0xffffffffu : (uint64_t{1} << width) - 1;
+        if (width < 32)
+          selector = builder.createUnaryOp(spv::OpUConvert, builder.makeUintType(32), selector);
+        std::vector<int> caseValues, valueToSegment;
+        int segments = int(s.getCases().size()) + 1;
+        for (auto [i, v] : llvm::enumerate(s.getCases())) {
+          caseValues.push_back(int(uint32_t(uint64_t(v) & mask)));
+          valueToSegment.push_back(int(i));
+        }
+        std::vector<spv::Block *> segmentBlocks;
+        builder.makeSwitch(selector, spv::SelectionControlMaskNone, segments,
+                           caseValues, valueToSegment, segments - 1, segmentBlocks);
+        state().breakables.push_back(false);
+        auto emitSegment = [&](Region &region, int segment) -> LogicalResult {
+          builder.nextSwitchSegment(segmentBlocks, segment);
+          if (failed(emitRegion(region)))
+            return failure();
+          // No fall-through: a region that ends normally leaves the switch.
+          if (!terminated())
+            builder.addSwitchBreak();
+          return success();
+        };
+        for (auto [i, region] : llvm::enumerate(s.getCaseRegions()))
+          if (failed(emitSegment(region, int(i))))
+            return failure();
+        if (failed(emitSegment(s.getDefaultRegion(), segments - 1)))
+          return failure();
+        state().breakables.pop_back();
+        builder.endSwitch(segmentBlocks);
+        return success();
+      })
+      .Default([&](Operation *o) {
+        return o->emitError() << "SPIR-V code generation does not support '" << o->getName()
+                              << "' yet";
+      });
+}
+
+// ---------------------------------------------------------------------------
+// Module
+// ---------------------------------------------------------------------------
+
+LogicalResult Emitter::run(std::vector<uint32_t> &binary, SmallVectorImpl<KernelInfo> *kernels) {
+  builder.setMemoryModel(spv::AddressingModelLogical, spv::MemoryModelGLSL450);
+  builder.addCapability(spv::CapabilityShader);
+  glslImport = builder.import("GLSL.std.450");
+  llvm::SmallVector<KernelInfo> infos;
+  for (auto kernelOp : module.getOps<KernelOp>())
+    if (failed(emitKernel(kernelOp, infos.emplace_back())))
+      return failure();
+  if (infos.empty())
+    return module.emitError("SPIR-V code generation needs at least one luisa.kernel");
+  builder.postProcess();
+  binary.clear();
+  builder.dump(binary);
+  if (kernels)
+    for (KernelInfo &info : infos) {
+      info.capabilities.assign(capabilities.begin(), capabilities.end());
+      kernels->push_back(std::move(info));
+    }
+  return success();
+}
+
+spv_target_env kTargetEnv = SPV_ENV_VULKAN_1_2;
+
+spvtools::ValidatorOptions validatorOptions() {
+  spvtools::ValidatorOptions o;
+  o.SetScalarBlockLayout(true);
+  return o;
+}
+
+} // namespace
+
+bool validate(const std::vector<uint32_t> &binary, std::string &message) {
+  spvtools::SpirvTools tools(kTargetEnv);
+  message.clear();
+  tools.SetMessageConsumer([&](spv_message_level_t, const char *, const spv_position_t &position,
+                               const char *text) {
+    if (!message.empty())
+      message += "\n";
+    message += "word " + std::to_string(position.index) + ": " + text;
+  });
+  return tools.Validate(binary.data(), binary.size(), validatorOptions());
+}
+
+std::string disassemble(const std::vector<uint32_t> &binary) {
+  spvtools::SpirvTools tools(kTargetEnv);
+  std::string text, error;
+  tools.SetMessageConsumer([&](spv_message_level_t, const char *, const spv_position_t &,
+                               const char *message) { error += message; });
+  if (!tools.Disassemble(binary, &text, SPV_BINARY_TO_TEXT_OPTION_FRIENDLY_NAMES |
+                                            SPV_BINARY_TO_TEXT_OPTION_INDENT))
+    return "; disassembly failed: " + error + "\n";
+  return text;
+}
+
+FailureOr<std::vector<uint32_t>> translateToSpirv(ModuleOp module, const CodegenOptions &options,
+                                                  SmallVectorImpl<KernelInfo> *kernels) {
+  PassManager pm(module.getContext());
+  pm.addPass(createExpandMath());
+  if (failed(pm.run(module)))
+    return failure();
+  Emitter emitter(module, options);
+  std::vector<uint32_t> binary;
+  if (failed(emitter.run(binary, kernels)))
+    return failure();
+  std::string message;
+  if (!validate(binary, message))
+    return module.emitError() << "internal error: the SPIR-V code generator produced a module "
+                                 "that spirv-val rejects:\n"
+                              << message << "\n"
+                              << disassemble(binary);
+  if (options.optimize) {
+    spvtools::Optimizer optimizer(kTargetEnv);
+    optimizer.RegisterPerformancePasses();
+    std::vector<uint32_t> optimized;
+    spvtools::OptimizerOptions optimizerOptions;
+    optimizerOptions.set_validator_options(validatorOptions());
+    if (!optimizer.Run(binary.data(), binary.size(), &optimized, optimizerOptions))
+      return module.emitError("internal error: spirv-opt failed on the generated module");
+    binary = std::move(optimized);
+  }
+  return binary;
+}
+
+void registerToSpirvTranslation() {
+  static llvm::cl::opt<bool> text("luisa-spirv-text",
+                                  llvm::cl::desc("SPIR-V: write the disassembly, not the binary"),
+                                  llvm::cl::init(false));
+  static llvm::cl::opt<bool> optimize("luisa-spirv-optimize",
+                                      llvm::cl::desc("SPIR-V: run spirv-opt's performance passes"),
+                                      llvm::cl::init(false));
+  mlir::TranslateFromMLIRRegistration registration(
+      "luisa-to-spirv", "translate the luisa dialect to SPIR-V for Vulkan compute",
+      [](Operation *op, raw_ostream &output) -> LogicalResult {
+        auto module = dyn_cast<ModuleOp>(op);
+        if (!module)
+          return op->emitError("expected a module");
+        CodegenOptions options;
+        options.optimize = optimize;
+        FailureOr<std::vector<uint32_t>> binary = translateToSpirv(module, options);
+        if (failed(binary))
+          return failure();
+        if (text)
+          output << disassemble(*binary);
+        else
+          output.write(reinterpret_cast<const char *>(binary->data()),
+                       binary->size() * sizeof(uint32_t));
+        return success();
+      },
+      [](DialectRegistry &registry) { registerLuisaDialects(registry); });
+}
+
+} // namespace luisa::spirv
