@@ -13,9 +13,11 @@ shift || true
 backends=("$@")
 if [[ ${#backends[@]} -eq 0 ]]; then
   backends=(cpu)
-  if "$build/bin/luisa-conformance" --backend=opencl --gtest_filter=-* 2>/dev/null | grep -q "suite on backend 'opencl'"; then
-    backends+=(opencl)
-  fi
+  for candidate in opencl vulkan; do
+    if "$build/bin/luisa-conformance" --backend=$candidate --gtest_filter=-* 2>/dev/null | grep -q "suite on backend '$candidate'"; then
+      backends+=($candidate)
+    fi
+  done
 fi
 cmake --build "$build" --target luisa-render
 mkdir -p bench/results "$build/pocl-cache"

@@ -12,14 +12,17 @@ shift || true
 backends=("$@")
 if [[ ${#backends[@]} -eq 0 ]]; then
   backends=(cpu)
-  if "$build/bin/luisa-conformance" --backend=opencl --gtest_filter=-* 2>/dev/null | grep -q "suite on backend 'opencl'"; then
-    backends+=(opencl)
-  fi
+  for candidate in opencl vulkan; do
+    if "$build/bin/luisa-conformance" --backend=$candidate --gtest_filter=-* 2>/dev/null | grep -q "suite on backend '$candidate'"; then
+      backends+=($candidate)
+    fi
+  done
 fi
 cmake --build "$build" --target luisa-bench-runtime
 mkdir -p bench/results "$build/pocl-cache"
 # Compile times are of cold compiles: no Luisa shader cache.
 export LUISA_SHADER_CACHE=off
+export MESA_SHADER_CACHE_DISABLE=true
 export POCL_CACHE_DIR=${POCL_CACHE_DIR:-$PWD/$build/pocl-cache}
 out=bench/results/runtime-$(date +%Y%m%d).txt
 tmp=$(mktemp -d)

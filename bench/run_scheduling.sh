@@ -13,9 +13,11 @@ shift || true
 backends=("$@")
 if [[ ${#backends[@]} -eq 0 ]]; then
   backends=(cpu)
-  if "$build/bin/luisa-conformance" --backend=opencl --gtest_filter=-* 2>/dev/null | grep -q "suite on backend 'opencl'"; then
-    backends+=(opencl)
-  fi
+  for candidate in opencl vulkan; do
+    if "$build/bin/luisa-conformance" --backend=$candidate --gtest_filter=-* 2>/dev/null | grep -q "suite on backend '$candidate'"; then
+      backends+=($candidate)
+    fi
+  done
 fi
 cmake --build "$build" --target luisa-bench-scheduling
 mkdir -p bench/results
@@ -28,7 +30,8 @@ tmp=$(mktemp -d)
     echo
     echo "## $backend"
     # A cold compile is cold for PoCL too: its own kernel cache is off and
-    # lives in the benchmark's temporary directory.
+    # lives in the benchmark's temporary directory. Mesa's (Vulkan) follows
+    # LUISA_CACHE_DIR, which the cold runs empty.
     LUISA_DEVICE=$backend POCL_KERNEL_CACHE=0 POCL_CACHE_DIR="$tmp/pocl-$backend" \
       "$build/bin/luisa-bench-scheduling" --benchmark_min_time=0.5 \
       --benchmark_out="$tmp/$backend.json" --benchmark_out_format=json
