@@ -58,3 +58,31 @@ if(OpenCL_FOUND AND TARGET LuisaCodegenOpenCL)
 else()
   message(STATUS "OpenCL backend: off (no OpenCL found or no LuisaCodegenOpenCL)")
 endif()
+
+# The Vulkan backend: built when CMake finds Vulkan (loader and headers) and
+# the SPIR-V code generator is part of the build. LUISA_VULKAN_WITHOUT_CODEGEN
+# builds it without the code generator (create_shader then refuses every
+# kernel), for working on the backend alone.
+find_package(Vulkan QUIET)
+option(LUISA_VULKAN_WITHOUT_CODEGEN
+  "Build the Vulkan backend even without LuisaCodegenSpirv (kernels are refused)" OFF)
+if(Vulkan_FOUND AND (TARGET LuisaCodegenSpirv OR LUISA_VULKAN_WITHOUT_CODEGEN))
+  add_library(LuisaBackendVulkan backends/vulkan/vulkan_device.cpp)
+  target_include_directories(LuisaBackendVulkan PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/backends/vulkan)
+  target_link_libraries(LuisaBackendVulkan
+    PUBLIC LuisaRuntimeCore Vulkan::Vulkan
+    PRIVATE luisa_compile_options)
+  if(TARGET LuisaCodegenSpirv)
+    target_sources(LuisaBackendVulkan PRIVATE backends/vulkan/vulkan_compiler.cpp)
+    target_link_libraries(LuisaBackendVulkan
+      PRIVATE LuisaBackendCommon LuisaCodegenSpirv LuisaPasses LuisaIR)
+    message(STATUS "Vulkan backend: on (Vulkan ${Vulkan_VERSION})")
+  else()
+    target_compile_definitions(LuisaBackendVulkan PRIVATE LUISA_VULKAN_NO_CODEGEN)
+    message(STATUS "Vulkan backend: on, without the SPIR-V code generator (LUISA_VULKAN_WITHOUT_CODEGEN)")
+  endif()
+  target_compile_definitions(LuisaRuntime PRIVATE LUISA_BACKEND_VULKAN)
+  target_link_libraries(LuisaRuntime PUBLIC LuisaBackendVulkan)
+else()
+  message(STATUS "Vulkan backend: off (no Vulkan found or no LuisaCodegenSpirv)")
+endif()

@@ -24,6 +24,11 @@ namespace opencl {
 std::shared_ptr<DeviceInterface> create_device(const Context &context);
 } // namespace opencl
 #endif
+#ifdef LUISA_BACKEND_VULKAN
+namespace vulkan {
+std::shared_ptr<DeviceInterface> create_device(const Context &context);
+} // namespace vulkan
+#endif
 
 namespace {
 
@@ -38,6 +43,9 @@ constexpr Backend backends[] = {
 #endif
 #ifdef LUISA_BACKEND_OPENCL
     {"opencl", &opencl::create_device},
+#endif
+#ifdef LUISA_BACKEND_VULKAN
+    {"vulkan", &vulkan::create_device},
 #endif
 };
 

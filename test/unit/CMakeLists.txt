@@ -45,3 +45,17 @@ if(TARGET LuisaBackendOpenCL)
     # follows it (LUISA_CACHE_DIR/pocl).
     ENVIRONMENT "LUISA_CACHE_DIR=${CMAKE_BINARY_DIR}/luisa-cache")
 endif()
+
+# The Vulkan backend, when the build has it (skipped at run time when the
+# machine has no Vulkan device).
+if(TARGET LuisaBackendVulkan)
+  add_executable(luisa-vulkan-unittests VulkanRuntimeTest.cpp)
+  target_link_libraries(luisa-vulkan-unittests PRIVATE
+    LuisaDSL LuisaRuntime LuisaBackendVulkan luisa_compile_options GTest::gtest_main)
+  gtest_discover_tests(luisa-vulkan-unittests PROPERTIES
+    LABELS unit
+    SKIP_REGULAR_EXPRESSION "SKIPPED: backend vulkan"
+    # One variable only (a list would split the PROPERTIES pairs); the
+    # backend puts Mesa's shader cache under it (LUISA_CACHE_DIR/mesa).
+    ENVIRONMENT "LUISA_CACHE_DIR=${CMAKE_BINARY_DIR}/luisa-cache")
+endif()

@@ -133,6 +133,11 @@ private:
 
   // ---- Constants -----------------------------------------------------------
   spv::Id uintConstant(uint32_t v) { return builder.makeUintConstant(v); }
+  /// The length of a storage array: a signed constant, so that
+  /// spv::Builder::makeArrayType, which reuses any array of the same
+  /// element and length id when asked for one without a stride, never
+  /// hands a register array a decorated storage array or the reverse.
+  spv::Id storageLength(uint32_t n) { return builder.makeIntConstant(int(n)); }
   spv::Id scalarConstant(Type type, Attribute attr);
   spv::Id splat(Type vectorType, spv::Id scalar);
   spv::Id constantLike(Type type, double floatValue, uint64_t intValue);
@@ -166,6 +171,18 @@ private:
     operands.insert(operands.end(), indices.begin(), indices.end());
     return builder.createOp(spv::OpAccessChain, builder.makePointer(storage, type), operands);
   }
+  /// Float arithmetic rounds once per op, as on the other backends: without
+  /// fast math it is NoContraction (no fusing into FMA, no reassociation).
+  spv::Id precise(spv::Id id) {
+    if (!options.fastMath) {
+      spv::Op code = builder.getOpCode(id);
+      if (code == spv::OpFAdd || code == spv::OpFSub || code == spv::OpFMul ||
+          code == spv::OpFDiv || code == spv::OpFRem || code == spv::OpFNegate ||
+          code == spv::OpFMod)
+        builder.addDecoration(id, spv::DecorationNoContraction);
+    }
+    return id;
+  }
   spv::Id value(Value v) { return state().values.lookup(v); }
   void define(Value result, spv::Id id) { state().values[result] = id; }
   FunctionState &state() { return *states.back(); }
@@ -180,7 +197,7 @@ private:
   }
 
   ModuleOp module;
-  [[maybe_unused]] const CodegenOptions &options;
+  const CodegenOptions &options;
   spv::SpvBuildLogger logger;
   spv::Builder builder;
   spv::Id glslImport = 0;
@@ -265,12 +282,15 @@ spv::Id Emitter::storageType(Type type) {
                                 vector.getNumElements());
   } else if (auto matrix = dyn_cast<MatrixType>(type)) {
     VectorType column = matrix.getColumnType();
-    id = builder.makeArrayType(storageType(column), uintConstant(matrix.getDimension()),
-                               int(getTypeLayout(column)->size));
+    int stride = int(getTypeLayout(column)->size);
+    id = builder.makeArrayType(storageType(column), storageLength(matrix.getDimension()), stride);
+    builder.addDecoration(id, spv::DecorationArrayStride, stride);
   } else if (auto array = dyn_cast<ArrayType>(type)) {
     Type element = array.getElementType();
-    id = builder.makeArrayType(storageType(element), uintConstant(uint32_t(array.getSize())),
-                               int(getTypeLayout(element)->size));
+    int stride = int(getTypeLayout(element)->size);
+    id = builder.makeArrayType(storageType(element), storageLength(uint32_t(array.getSize())),
+                               stride);
+    builder.addDecoration(id, spv::DecorationArrayStride, stride);
   } else if (auto structure = dyn_cast<StructType>(type)) {
     std::vector<spv::Id> members;
     for (Type member : structure.getMembers())
@@ -286,21 +306,15 @@ spv::Id Emitter::storageType(Type type) {
 }
 
 bool Emitter::needsConversion(Type type) {
-  if (isa<MatrixType>(type))
-    return true;
-  if (auto array = dyn_cast<ArrayType>(type))
-    return needsConversion(array.getElementType());
-  if (auto structure = dyn_cast<StructType>(type))
-    return llvm::any_of(structure.getMembers(), [&](Type t) { return needsConversion(t); });
-  return isBool(type);
+  // Aggregates are distinct types in the two representations (storage
+  // arrays have their own length ids, see storageLength) and convert member
+  // by member.
+  return isa<MatrixType, ArrayType, StructType>(type) || isBool(type);
 }
 
 spv::Id Emitter::toStorage(Type type, spv::Id v) {
-  if (!needsConversion(type)) {
-    if (isa<ArrayType, StructType>(type))
-      return builder.createUnaryOp(spv::OpCopyLogical, storageType(type), v);
+  if (!needsConversion(type))
     return v;
-  }
   if (isBool(type) && !isa<ArrayType, StructType>(type)) {
     Type u8 = IntegerType::get(type.getContext(), 8);
     spv::Id one = builder.makeUint8Constant(1), zero = builder.makeUint8Constant(0);
@@ -331,11 +345,8 @@ spv::Id Emitter::toStorage(Type type, spv::Id v) {
 }
 
 spv::Id Emitter::fromStorage(Type type, spv::Id v) {
-  if (!needsConversion(type)) {
-    if (isa<ArrayType, StructType>(type))
-      return builder.createUnaryOp(spv::OpCopyLogical, regType(type), v);
+  if (!needsConversion(type))
     return v;
-  }
   if (isBool(type) && !isa<ArrayType, StructType>(type)) {
     Type u8 = IntegerType::get(type.getContext(), 8);
     spv::Id zero = builder.makeUint8Constant(0);
@@ -745,7 +756,7 @@ LogicalResult Emitter::emitArith(Operation &op) {
   auto result = [&]() { return op.getResult(0); };
   auto resultType = [&]() { return regType(op.getResult(0).getType()); };
   auto binary = [&](spv::Op code) {
-    define(result(), builder.createBinOp(code, resultType(), operand(0), operand(1)));
+    define(result(), precise(builder.createBinOp(code, resultType(), operand(0), operand(1))));
     return success();
   };
   auto extended = [&](int instruction) {
@@ -832,7 +843,7 @@ LogicalResult Emitter::emitArith(Operation &op) {
       .Case([&](arith::MinimumFOp) { return minimumMaximum(true); })
       .Case([&](arith::MaximumFOp) { return minimumMaximum(false); })
       .Case([&](arith::NegFOp) {
-        define(result(), builder.createUnaryOp(spv::OpFNegate, resultType(), operand(0)));
+        define(result(), precise(builder.createUnaryOp(spv::OpFNegate, resultType(), operand(0))));
         return success();
       })
       .Case([&](arith::CmpIOp c) {
@@ -1520,7 +1531,27 @@ LogicalResult Emitter::emitLuisa(Operation &op) {
         const Resource &res = state().resources[w.getImage()];
         spv::Id image = builder.createLoad(res.variable, spv::NoPrecision);
         spv::Id texel = value(w.getValue());
-        if (pixelKindOf(w.getImage().getType()) == PixelKind::Int)
+        PixelKind kind = pixelKindOf(w.getImage().getType());
+        if (kind != PixelKind::Float) {
+          // Integer channels narrower than 32 bits keep the low bits
+          // (Luisa truncates; _SINT/_UINT formats would saturate): shift
+          // them to the top and back, by 24 for BYTE, 16 for SHORT storage
+          // (PixelStorage codes 0-2 and 3-5, in desc.w).
+          spv::Id uint = builder.makeUintType(32), uvec4 = builder.makeVectorType(uint, 4);
+          spv::Id bt = builder.makeBoolType();
+          spv::Id storage = builder.createCompositeExtract(res.desc, uint, 3);
+          spv::Id isByte = builder.createBinOp(spv::OpULessThan, bt, storage, uintConstant(3));
+          spv::Id isShort = builder.createBinOp(spv::OpULessThan, bt, storage, uintConstant(6));
+          spv::Id shift = builder.createTriOp(
+              spv::OpSelect, uint, isByte, uintConstant(24),
+              builder.createTriOp(spv::OpSelect, uint, isShort, uintConstant(16), uintConstant(0)));
+          spv::Id shifts = builder.createCompositeConstruct(uvec4, {shift, shift, shift, shift});
+          texel = builder.createBinOp(spv::OpShiftLeftLogical, uvec4, texel, shifts);
+          texel = builder.createBinOp(kind == PixelKind::Int ? spv::OpShiftRightArithmetic
+                                                             : spv::OpShiftRightLogical,
+                                      uvec4, texel, shifts);
+        }
+        if (kind == PixelKind::Int)
           texel = builder.createUnaryOp(spv::OpBitcast,
                                         builder.makeVectorType(builder.makeIntType(32), 4), texel);
         builder.createNoResultOp(spv::OpImageWrite, {image, value(w.getCoord()), texel});

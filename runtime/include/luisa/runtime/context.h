@@ -35,6 +35,9 @@ public:
   /// precedence over the backend's environment variable. Options:
   ///   "opencl.device"  the OpenCL device: an index or a case-insensitive
   ///                    part of "platform / device" (LUISA_OPENCL_DEVICE)
+  ///   "vulkan.device"  the Vulkan device: an index, a device type (cpu,
+  ///                    integrated, discrete, virtual) or a case-insensitive
+  ///                    part of its name (LUISA_VULKAN_DEVICE)
   Context &set_option(std::string_view key, std::string_view value);
   /// The option's value, if it was set.
   [[nodiscard]] std::optional<std::string> option(std::string_view key) const;
