@@ -655,23 +655,14 @@ TEST(Vulkan, ArrayValueArguments) {
     UInt i = dispatch_id().x;
     b.write(i, a[i]);
   };
-  std::optional<decltype(DEVICE.compile(small))> shader;
-  try {
-    shader.emplace(DEVICE.compile(small));
-  } catch (const RuntimeError &e) {
-    // A code generator problem (reported to its owner), not the backend's.
-    if (std::string(e.what()).find("spirv-val rejects") != std::string::npos)
-      GTEST_SKIP() << "the SPIR-V code generator cannot emit array value arguments yet: "
-                   << std::string(e.what()).substr(0, 400);
-    throw;
-  }
+  auto shader = DEVICE.compile(small);
   Stream stream = DEVICE.create_stream();
   Buffer<float> b = DEVICE.create_buffer<float>(64);
   std::array<float, 64> values;
   for (int i = 0; i < 64; ++i)
     values[i] = float(i) * 0.5f;
   std::vector<float> got(64);
-  stream << (*shader)(b, values).dispatch(64) << b.copy_to(got.data()) << synchronize();
+  stream << shader(b, values).dispatch(64) << b.copy_to(got.data()) << synchronize();
   for (int i = 0; i < 64; ++i)
     ASSERT_EQ(got[i], values[i]) << i;
 }
