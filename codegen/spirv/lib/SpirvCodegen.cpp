@@ -55,6 +55,7 @@
 #include <spirv-tools/libspirv.hpp>
 #include <spirv-tools/optimizer.hpp>
 
+#include <limits>
 #include <map>
 #include <set>
 
@@ -154,6 +155,12 @@ private:
   LogicalResult emitLuisa(Operation &op);
   LogicalResult emitControlFlow(Operation &op);
   LogicalResult emitAtomic(AtomicOp op);
+  /// fmod of two f32 values, exact (the helper function luisaFmod).
+  spv::Id exactFmod(Type type, spv::Id x, spv::Id y);
+  spv::Function *fmodFunction();
+  /// fma of f32 values with one rounding (GLSL.std.450 Fma need not fuse):
+  /// the exact product in f64, the sum rounded to odd, then to f32.
+  spv::Id exactFma(Type type, spv::Id a, spv::Id b, spv::Id c);
   /// Ends the current block after a terminator (break, continue, return,
   /// unreachable): what follows in the region is dead.
   bool terminated() { return builder.getBuildPoint()->isTerminated(); }
@@ -207,6 +214,7 @@ private:
   std::map<std::string, spv::Function *> specializations;
   std::map<spv::BuiltIn, spv::Id> builtins;
   std::set<std::string> capabilities;
+  spv::Function *fmodHelper = nullptr;
   std::string firstError;
 };
 
@@ -837,7 +845,12 @@ LogicalResult Emitter::emitArith(Operation &op) {
       .Case([&](arith::SubFOp) { return binary(spv::OpFSub); })
       .Case([&](arith::MulFOp) { return binary(spv::OpFMul); })
       .Case([&](arith::DivFOp) { return binary(spv::OpFDiv); })
-      .Case([&](arith::RemFOp) { return binary(spv::OpFRem); })
+      .Case([&](arith::RemFOp r) -> LogicalResult {
+        if (!elementOf(r.getType()).isF32())
+          return binary(spv::OpFRem);
+        define(r.getResult(), exactFmod(r.getType(), operand(0), operand(1)));
+        return success();
+      })
       .Case([&](arith::MinNumFOp) { return extended(GLSLstd450NMin); })
       .Case([&](arith::MaxNumFOp) { return extended(GLSLstd450NMax); })
       .Case([&](arith::MinimumFOp) { return minimumMaximum(true); })
@@ -985,6 +998,168 @@ LogicalResult Emitter::emitArith(Operation &op) {
       });
 }
 
+
+// ---------------------------------------------------------------------------
+// Exact fmod
+// ---------------------------------------------------------------------------
+
+spv::Id Emitter::exactFmod(Type type, spv::Id x, spv::Id y) {
+  spv::Function *function = fmodFunction();
+  auto vector = dyn_cast<VectorType>(type);
+  if (!vector)
+    return builder.createFunctionCall(function, {x, y});
+  spv::Id f32 = builder.makeFloatType(32);
+  std::vector<spv::Id> lanesOut;
+  for (unsigned i = 0; i < unsigned(vector.getNumElements()); ++i)
+    lanesOut.push_back(builder.createFunctionCall(
+        function, {builder.createCompositeExtract(x, f32, i),
+                   builder.createCompositeExtract(y, f32, i)}));
+  return builder.createCompositeConstruct(regType(type), lanesOut);
+}
+
+/// float luisa_fmod(float x, float y): the remainder x - n*y for the n that
+/// truncates x/y, exactly, as C's fmodf (OpFRem is computed as
+/// x - y*trunc(x/y) by some drivers, which is neither exact nor right for
+/// infinite y). The significands are integers (denormals included), so
+/// |x| mod |y| is mx * 2^(ex-ey) mod my, reduced 32 bits of the exponent
+/// difference at a time in 64-bit integers; the result r * 2^(ey-150) is
+/// exact, and takes x's sign.
+spv::Function *Emitter::fmodFunction() {
+  if (fmodHelper)
+    return fmodHelper;
+  builder.addCapability(spv::CapabilityInt64);
+  capabilities.insert("Int64");
+  spv::Block *saved = builder.getBuildPoint();
+  spv::Id f32 = builder.makeFloatType(32), u32 = builder.makeUintType(32),
+          u64 = builder.makeUintType(64), i32 = builder.makeIntType(32),
+          bt = builder.makeBoolType();
+  spv::Block *entry = nullptr;
+  std::vector<std::vector<spv::Decoration>> precisions(2);
+  fmodHelper = builder.makeFunctionEntry(spv::NoPrecision, f32, "luisa_fmod", {f32, f32},
+                                         {"x", "y"}, precisions, &entry);
+  spv::Id x = fmodHelper->getParamId(0), y = fmodHelper->getParamId(1);
+  auto c = [&](uint32_t v) { return builder.makeUintConstant(v); };
+  auto bin = [&](spv::Op op, spv::Id t, spv::Id a, spv::Id b) {
+    return builder.createBinOp(op, t, a, b);
+  };
+  spv::Id bx = builder.createUnaryOp(spv::OpBitcast, u32, x);
+  spv::Id by = builder.createUnaryOp(spv::OpBitcast, u32, y);
+  spv::Id ax = bin(spv::OpBitwiseAnd, u32, bx, c(0x7fffffffu));
+  spv::Id ay = bin(spv::OpBitwiseAnd, u32, by, c(0x7fffffffu));
+  spv::Id sign = bin(spv::OpBitwiseAnd, u32, bx, c(0x80000000u));
+  // NaN for a NaN operand, an infinite x or a zero y; x itself when |x| <
+  // |y| (y infinite included).
+  spv::Id nanCase = bin(spv::OpLogicalOr, bt,
+                        bin(spv::OpUGreaterThanEqual, bt, ax, c(0x7f800000u)),
+                        bin(spv::OpLogicalOr, bt, bin(spv::OpUGreaterThan, bt, ay, c(0x7f800000u)),
+                            bin(spv::OpIEqual, bt, ay, c(0))));
+  spv::Id small = bin(spv::OpULessThan, bt, ax, ay);
+  spv::Id resultVar = builder.createVariable(spv::NoPrecision, spv::StorageClassFunction, f32, "r");
+  {
+    spv::Builder::If special(bin(spv::OpLogicalOr, bt, nanCase, small),
+                             spv::SelectionControlMaskNone, builder);
+    spv::Id nan = builder.makeFloatConstant(std::numeric_limits<float>::quiet_NaN());
+    builder.createStore(builder.createTriOp(spv::OpSelect, f32, nanCase, nan, x), resultVar);
+    special.makeBeginElse();
+    auto split = [&](spv::Id a, spv::Id &mantissa, spv::Id &exponent) {
+      spv::Id e = bin(spv::OpShiftRightLogical, u32, a, c(23));
+      spv::Id m = bin(spv::OpBitwiseAnd, u32, a, c(0x7fffffu));
+      spv::Id normal = bin(spv::OpINotEqual, bt, e, c(0));
+      mantissa = builder.createTriOp(spv::OpSelect, u32, normal,
+                                     bin(spv::OpBitwiseOr, u32, m, c(0x800000u)), m);
+      exponent = builder.createTriOp(spv::OpSelect, u32, normal, e, c(1));
+    };
+    spv::Id mx, ex, my, ey;
+    split(ax, mx, ex);
+    split(ay, my, ey);
+    spv::Id my64 = builder.createUnaryOp(spv::OpUConvert, u64, my);
+    spv::Id r = builder.createVariable(spv::NoPrecision, spv::StorageClassFunction, u64, "rem");
+    spv::Id d = builder.createVariable(spv::NoPrecision, spv::StorageClassFunction, u32, "shift");
+    builder.createStore(bin(spv::OpUMod, u64, builder.createUnaryOp(spv::OpUConvert, u64, mx), my64), r);
+    builder.createStore(bin(spv::OpISub, u32, ex, ey), d);
+    spv::Builder::LoopBlocks &loop = builder.makeNewLoop();
+    builder.createBranch(&loop.head);
+    builder.setBuildPoint(&loop.head);
+    builder.createLoopMerge(&loop.merge, &loop.continue_target, spv::LoopControlMaskNone, {});
+    spv::Block &test = builder.makeNewBlock();
+    builder.createBranch(&test);
+    builder.setBuildPoint(&test);
+    spv::Id left = builder.createLoad(d, spv::NoPrecision);
+    builder.createConditionalBranch(bin(spv::OpUGreaterThan, bt, left, c(0)), &loop.body, &loop.merge);
+    builder.setBuildPoint(&loop.body);
+    spv::Id step = builder.createBuiltinCall(u32, glslImport, GLSLstd450UMin, {left, c(32)});
+    spv::Id shifted = bin(spv::OpShiftLeftLogical, u64, builder.createLoad(r, spv::NoPrecision),
+                          builder.createUnaryOp(spv::OpUConvert, u64, step));
+    builder.createStore(bin(spv::OpUMod, u64, shifted, my64), r);
+    builder.createStore(bin(spv::OpISub, u32, left, step), d);
+    builder.createBranch(&loop.continue_target);
+    builder.setBuildPoint(&loop.continue_target);
+    builder.createBranch(&loop.head);
+    builder.closeLoop();
+    builder.setBuildPoint(&loop.merge);
+    spv::Id rem = builder.createUnaryOp(spv::OpUConvert, u32, builder.createLoad(r, spv::NoPrecision));
+    spv::Id magnitude = builder.createBuiltinCall(
+        f32, glslImport, GLSLstd450Ldexp,
+        {builder.createUnaryOp(spv::OpConvertUToF, f32, rem),
+         builder.createUnaryOp(spv::OpBitcast, i32, bin(spv::OpISub, u32, ey, c(150)))});
+    spv::Id bits = bin(spv::OpBitwiseOr, u32, builder.createUnaryOp(spv::OpBitcast, u32, magnitude), sign);
+    builder.createStore(builder.createUnaryOp(spv::OpBitcast, f32, bits), resultVar);
+    special.makeEndIf();
+  }
+  builder.makeReturn(false, builder.createLoad(resultVar, spv::NoPrecision));
+  builder.leaveFunction();
+  builder.setBuildPoint(saved);
+  return fmodHelper;
+}
+
+spv::Id Emitter::exactFma(Type type, spv::Id a, spv::Id b, spv::Id c) {
+  builder.addCapability(spv::CapabilityFloat64);
+  builder.addCapability(spv::CapabilityInt64);
+  capabilities.insert("Float64");
+  capabilities.insert("Int64");
+  int n = int(lanes(type));
+  auto shaped = [&](spv::Id scalar) { return n == 1 ? scalar : builder.makeVectorType(scalar, n); };
+  auto constant = [&](spv::Id scalarConstant) {
+    return n == 1 ? scalarConstant
+                  : builder.makeCompositeConstant(shaped(builder.getTypeId(scalarConstant)),
+                                                  std::vector<spv::Id>(n, scalarConstant));
+  };
+  spv::Id f64 = shaped(builder.makeFloatType(64)), u64 = shaped(builder.makeUintType(64)),
+          bt = shaped(builder.makeBoolType());
+  auto exact = [&](spv::Op op, spv::Id x, spv::Id y) {
+    spv::Id r = builder.createBinOp(op, f64, x, y);
+    builder.addDecoration(r, spv::DecorationNoContraction);
+    return r;
+  };
+  spv::Id ad = builder.createUnaryOp(spv::OpFConvert, f64, a);
+  spv::Id bd = builder.createUnaryOp(spv::OpFConvert, f64, b);
+  spv::Id cd = builder.createUnaryOp(spv::OpFConvert, f64, c);
+  spv::Id p = exact(spv::OpFMul, ad, bd); // exact: 24 x 24 bits
+  spv::Id sum = exact(spv::OpFAdd, p, cd);
+  // TwoSum: the rounding error of sum.
+  spv::Id bv = exact(spv::OpFSub, sum, p);
+  spv::Id err = exact(spv::OpFAdd, exact(spv::OpFSub, p, exact(spv::OpFSub, sum, bv)),
+                      exact(spv::OpFSub, cd, bv));
+  // Round to odd: an inexact, even sum moves one unit towards the exact
+  // value, so that the conversion to f32 rounds once.
+  spv::Id bits = builder.createUnaryOp(spv::OpBitcast, u64, sum);
+  spv::Id zero64 = constant(builder.makeUint64Constant(0)), one64 = constant(builder.makeUint64Constant(1));
+  spv::Id even = builder.createBinOp(spv::OpIEqual, bt,
+                                     builder.createBinOp(spv::OpBitwiseAnd, u64, bits, one64), zero64);
+  spv::Id fzero = constant(builder.makeDoubleConstant(0.0));
+  spv::Id inexact = builder.createBinOp(spv::OpFOrdNotEqual, bt, err, fzero);
+  spv::Id outward = builder.createBinOp(
+      spv::OpLogicalEqual, bt, builder.createBinOp(spv::OpFOrdGreaterThan, bt, err, fzero),
+      builder.createBinOp(spv::OpFOrdGreaterThan, bt, sum, fzero));
+  spv::Id nudged = builder.createTriOp(spv::OpSelect, u64, outward,
+                                       builder.createBinOp(spv::OpIAdd, u64, bits, one64),
+                                       builder.createBinOp(spv::OpISub, u64, bits, one64));
+  spv::Id fix = builder.createBinOp(spv::OpLogicalAnd, bt, inexact, even);
+  spv::Id odd = builder.createUnaryOp(spv::OpBitcast, f64,
+                                      builder.createTriOp(spv::OpSelect, u64, fix, nudged, bits));
+  return builder.createUnaryOp(spv::OpFConvert, regType(type), odd);
+}
+
 // ---------------------------------------------------------------------------
 // math
 // ---------------------------------------------------------------------------
@@ -1056,7 +1231,12 @@ LogicalResult Emitter::emitMath(Operation &op) {
       .Case([&](math::CeilOp) { return call(GLSLstd450Ceil); })
       .Case([&](math::RoundEvenOp) { return call(GLSLstd450RoundEven); })
       .Case([&](math::TruncOp) { return call(GLSLstd450Trunc); })
-      .Case([&](math::FmaOp) { return call(GLSLstd450Fma); })
+      .Case([&](math::FmaOp f) {
+        if (!elementOf(t).isF32())
+          return call(GLSLstd450Fma);
+        define(f.getResult(), exactFma(t, value(f.getA()), value(f.getB()), value(f.getC())));
+        return success();
+      })
       .Case([&](math::AbsFOp) { return call(GLSLstd450FAbs); })
       .Case([&](math::AbsIOp) { return call(GLSLstd450SAbs); })
       .Case([&](math::ExpM1Op) {
@@ -1242,8 +1422,12 @@ LogicalResult Emitter::emitVector(Operation &op) {
         return success();
       })
       .Case([&](vector::FMAOp f) {
-        define(f.getResult(), glsl(GLSLstd450Fma, f.getType(),
-                                   {value(f.getLhs()), value(f.getRhs()), value(f.getAcc())}));
+        if (elementOf(f.getType()).isF32())
+          define(f.getResult(), exactFma(f.getType(), value(f.getLhs()), value(f.getRhs()),
+                                         value(f.getAcc())));
+        else
+          define(f.getResult(), glsl(GLSLstd450Fma, f.getType(),
+                                     {value(f.getLhs()), value(f.getRhs()), value(f.getAcc())}));
         return success();
       })
       .Case([&](vector::ReductionOp r) -> LogicalResult {
