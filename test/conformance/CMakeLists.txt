@@ -27,9 +27,7 @@ target_compile_options(luisa-conformance PRIVATE -ffp-contract=off)
 # "SPIR-V", says why). They are left out of conformance.vulkan, not hidden:
 # `luisa-conformance --backend=vulkan` runs them all.
 set(LUISA_VULKAN_CONFORMANCE_GAPS
-  Conformance.FloatImagesInEveryStorage    # lavapipe's unorm-to-float conversion is 1 ulp off
-  Conformance.TranscendentalFunctions      # GLSL.std.450 precision is the driver's
-  Conformance.BinaryMathFunctions)         # pow, atan2 special values
+  Conformance.FloatImagesInEveryStorage)   # lavapipe's unorm-to-float conversion is 1 ulp off
 list(JOIN LUISA_VULKAN_CONFORMANCE_GAPS ":" vulkan_gaps)
 foreach(backend cpu opencl vulkan)
   set(filter)

@@ -56,6 +56,7 @@
 #include <spirv-tools/optimizer.hpp>
 
 #include <limits>
+#include <functional>
 #include <map>
 #include <set>
 
@@ -161,6 +162,20 @@ private:
   /// fma of f32 values with one rounding (GLSL.std.450 Fma need not fuse):
   /// the exact product in f64, the sum rounded to odd, then to f32.
   spv::Id exactFma(Type type, spv::Id a, spv::Id b, spv::Id c);
+
+  // ---- Precise f32 math (the device library, "Precise math" below) ------
+  /// Applies the f32 -> f32 helper `function` lane by lane.
+  spv::Id perLane(Type type, spv::Function *function, std::vector<spv::Id> args);
+  /// The helper function `name`, built by `body` once per module.
+  spv::Function *mathHelper(const std::string &name, unsigned arity,
+                            const std::function<spv::Id(std::vector<spv::Id>)> &body,
+                            bool doubleParams = false, bool doubleResult = false);
+  spv::Function *preciseFunction(StringRef name);
+  spv::Id expD(spv::Id x);
+  spv::Id logD(spv::Id x);
+  spv::Id atanD(spv::Id x);
+  spv::Id atan2D(spv::Id y, spv::Id x);
+  spv::Function *trigFunction(int which);
   /// Ends the current block after a terminator (break, continue, return,
   /// unreachable): what follows in the region is dead.
   bool terminated() { return builder.getBuildPoint()->isTerminated(); }
@@ -190,6 +205,7 @@ private:
     }
     return id;
   }
+  bool preciseMath() const { return !options.fastMath && options.preciseMath; }
   spv::Id value(Value v) { return state().values.lookup(v); }
   void define(Value result, spv::Id id) { state().values[result] = id; }
   FunctionState &state() { return *states.back(); }
@@ -215,6 +231,7 @@ private:
   std::map<spv::BuiltIn, spv::Id> builtins;
   std::set<std::string> capabilities;
   spv::Function *fmodHelper = nullptr;
+  std::map<std::string, spv::Function *> mathHelpers;
   std::string firstError;
 };
 
@@ -846,7 +863,7 @@ LogicalResult Emitter::emitArith(Operation &op) {
       .Case([&](arith::MulFOp) { return binary(spv::OpFMul); })
       .Case([&](arith::DivFOp) { return binary(spv::OpFDiv); })
       .Case([&](arith::RemFOp r) -> LogicalResult {
-        if (!elementOf(r.getType()).isF32())
+        if (!elementOf(r.getType()).isF32() || !preciseMath())
           return binary(spv::OpFRem);
         define(r.getResult(), exactFmod(r.getType(), operand(0), operand(1)));
         return success();
@@ -1206,6 +1223,38 @@ LogicalResult Emitter::emitMath(Operation &op) {
   };
   spv::Id u32 = builder.makeUintType(32);
   auto c32 = [&](uint32_t v) { return builder.makeUintConstant(v); };
+  // Without fast math, the f32 transcendental functions come from the
+  // precise library (see "Precise math").
+  if (preciseMath() && elementOf(t).isF32()) {
+    StringRef precise = llvm::TypeSwitch<Operation *, StringRef>(&op)
+                            .Case([](math::SinOp) { return "sin"; })
+                            .Case([](math::CosOp) { return "cos"; })
+                            .Case([](math::TanOp) { return "tan"; })
+                            .Case([](math::AsinOp) { return "asin"; })
+                            .Case([](math::AcosOp) { return "acos"; })
+                            .Case([](math::AtanOp) { return "atan"; })
+                            .Case([](math::Atan2Op) { return "atan2"; })
+                            .Case([](math::SinhOp) { return "sinh"; })
+                            .Case([](math::CoshOp) { return "cosh"; })
+                            .Case([](math::TanhOp) { return "tanh"; })
+                            .Case([](math::AsinhOp) { return "asinh"; })
+                            .Case([](math::AcoshOp) { return "acosh"; })
+                            .Case([](math::AtanhOp) { return "atanh"; })
+                            .Case([](math::ExpOp) { return "exp"; })
+                            .Case([](math::Exp2Op) { return "exp2"; })
+                            .Case([](math::ExpM1Op) { return "expm1"; })
+                            .Case([](math::LogOp) { return "log"; })
+                            .Case([](math::Log2Op) { return "log2"; })
+                            .Case([](math::Log10Op) { return "log10"; })
+                            .Case([](math::Log1pOp) { return "log1p"; })
+                            .Case([](math::PowFOp) { return "pow"; })
+                            .Case([](math::CbrtOp) { return "cbrt"; })
+                            .Default([](Operation *) { return StringRef(); });
+    if (!precise.empty()) {
+      define(op.getResult(0), perLane(t, preciseFunction(precise), args()));
+      return success();
+    }
+  }
   return llvm::TypeSwitch<Operation *, LogicalResult>(&op)
       .Case([&](math::SinOp) { return call(GLSLstd450Sin); })
       .Case([&](math::CosOp) { return call(GLSLstd450Cos); })
@@ -1232,7 +1281,7 @@ LogicalResult Emitter::emitMath(Operation &op) {
       .Case([&](math::RoundEvenOp) { return call(GLSLstd450RoundEven); })
       .Case([&](math::TruncOp) { return call(GLSLstd450Trunc); })
       .Case([&](math::FmaOp f) {
-        if (!elementOf(t).isF32())
+        if (!elementOf(t).isF32() || !preciseMath())
           return call(GLSLstd450Fma);
         define(f.getResult(), exactFma(t, value(f.getA()), value(f.getB()), value(f.getC())));
         return success();
@@ -1349,6 +1398,460 @@ LogicalResult Emitter::emitMath(Operation &op) {
 }
 
 // ---------------------------------------------------------------------------
+// Precise math
+// ---------------------------------------------------------------------------
+//
+// GLSL.std.450's transcendental functions are only as accurate as the
+// Vulkan environment requires (absolute error 2^-11 for sin in [-pi, pi],
+// none outside), far from the ULP bounds of docs/dsl.md. Without fast math
+// the f32 built-ins are computed here instead, in f64 (the products,
+// polynomials and range reductions have 29 bits to spare, so each result
+// is within about one ulp of f32): sin, cos and tan reduce with a three-part
+// pi/2 (Cody-Waite) below 2^20 and with the bits of 2/pi (Payne-Hanek, in
+// 64-bit integers) above; exp, log and atan are polynomials on reduced
+// arguments; the others are built from them with the C library's special
+// values. They need the device's Float64 and Int64.
+
+namespace {
+
+/// f64 arithmetic in one place: every op rounds once (NoContraction).
+struct DoubleOps {
+  spv::Builder &b;
+  spv::Id glsl;
+  spv::Id f64, f32, u64, u32, i32, bt;
+  DoubleOps(spv::Builder &builder, spv::Id glslImport)
+      : b(builder), glsl(glslImport), f64(builder.makeFloatType(64)),
+        f32(builder.makeFloatType(32)), u64(builder.makeUintType(64)),
+        u32(builder.makeUintType(32)), i32(builder.makeIntType(32)),
+        bt(builder.makeBoolType()) {}
+  spv::Id c(double v) { return b.makeDoubleConstant(v); }
+  spv::Id nc(spv::Id id) {
+    b.addDecoration(id, spv::DecorationNoContraction);
+    return id;
+  }
+  spv::Id add(spv::Id x, spv::Id y) { return nc(b.createBinOp(spv::OpFAdd, f64, x, y)); }
+  spv::Id sub(spv::Id x, spv::Id y) { return nc(b.createBinOp(spv::OpFSub, f64, x, y)); }
+  spv::Id mul(spv::Id x, spv::Id y) { return nc(b.createBinOp(spv::OpFMul, f64, x, y)); }
+  spv::Id div(spv::Id x, spv::Id y) { return nc(b.createBinOp(spv::OpFDiv, f64, x, y)); }
+  spv::Id neg(spv::Id x) { return nc(b.createUnaryOp(spv::OpFNegate, f64, x)); }
+  spv::Id sel(spv::Id condition, spv::Id x, spv::Id y) {
+    return b.createTriOp(spv::OpSelect, b.getTypeId(x), condition, x, y);
+  }
+  spv::Id lt(spv::Id x, spv::Id y) { return b.createBinOp(spv::OpFOrdLessThan, bt, x, y); }
+  spv::Id gt(spv::Id x, spv::Id y) { return b.createBinOp(spv::OpFOrdGreaterThan, bt, x, y); }
+  spv::Id ge(spv::Id x, spv::Id y) {
+    return b.createBinOp(spv::OpFOrdGreaterThanEqual, bt, x, y);
+  }
+  spv::Id eq(spv::Id x, spv::Id y) { return b.createBinOp(spv::OpFOrdEqual, bt, x, y); }
+  spv::Id lor(spv::Id x, spv::Id y) { return b.createBinOp(spv::OpLogicalOr, bt, x, y); }
+  spv::Id land(spv::Id x, spv::Id y) { return b.createBinOp(spv::OpLogicalAnd, bt, x, y); }
+  spv::Id isnan(spv::Id x) { return b.createUnaryOp(spv::OpIsNan, bt, x); }
+  spv::Id isinf(spv::Id x) { return b.createUnaryOp(spv::OpIsInf, bt, x); }
+  spv::Id ext(int instruction, std::vector<spv::Id> args) {
+    return b.createBuiltinCall(f64, glsl, instruction, args);
+  }
+  spv::Id abs(spv::Id x) { return ext(GLSLstd450FAbs, {x}); }
+  spv::Id sqrt(spv::Id x) { return ext(GLSLstd450Sqrt, {x}); }
+  spv::Id roundEven(spv::Id x) { return ext(GLSLstd450RoundEven, {x}); }
+  spv::Id floor(spv::Id x) { return ext(GLSLstd450Floor, {x}); }
+  spv::Id ldexp(spv::Id x, spv::Id n) { return ext(GLSLstd450Ldexp, {x, n}); }
+  spv::Id toD(spv::Id x) { return b.createUnaryOp(spv::OpFConvert, f64, x); }
+  spv::Id toF(spv::Id x) { return b.createUnaryOp(spv::OpFConvert, f32, x); }
+  spv::Id bits(spv::Id x) { return b.createUnaryOp(spv::OpBitcast, u64, x); }
+  spv::Id fromBits(spv::Id x) { return b.createUnaryOp(spv::OpBitcast, f64, x); }
+  spv::Id u64c(uint64_t v) { return b.makeUint64Constant(v); }
+  spv::Id signbit(spv::Id x) {
+    return b.createBinOp(spv::OpINotEqual, bt,
+                         b.createBinOp(spv::OpShiftRightLogical, u64, bits(x), u64c(63)),
+                         u64c(0));
+  }
+  /// |magnitude| with the sign of `sign`.
+  spv::Id copysign(spv::Id magnitude, spv::Id sign) {
+    spv::Id m = b.createBinOp(spv::OpBitwiseAnd, u64, bits(magnitude), u64c(~(uint64_t{1} << 63)));
+    spv::Id s = b.createBinOp(spv::OpBitwiseAnd, u64, bits(sign), u64c(uint64_t{1} << 63));
+    return fromBits(b.createBinOp(spv::OpBitwiseOr, u64, m, s));
+  }
+  /// c[0] + x * (c[1] + x * (...)).
+  spv::Id poly(spv::Id x, const std::vector<double> &coefficients) {
+    spv::Id r = c(coefficients.back());
+    for (size_t i = coefficients.size() - 1; i-- > 0;)
+      r = add(c(coefficients[i]), mul(x, r));
+    return r;
+  }
+  spv::Id nan() { return c(std::numeric_limits<double>::quiet_NaN()); }
+  spv::Id inf() { return c(std::numeric_limits<double>::infinity()); }
+};
+
+/// 1/n! for n = 0, 1, ...
+std::vector<double> inverseFactorials(unsigned count, unsigned first = 0, unsigned step = 1,
+                                      bool alternate = false) {
+  std::vector<double> result;
+  for (unsigned k = 0; k < count; ++k) {
+    unsigned n = first + k * step;
+    double f = 1;
+    for (unsigned i = 2; i <= n; ++i)
+      f *= i;
+    result.push_back((alternate && k % 2 ? -1.0 : 1.0) / f);
+  }
+  return result;
+}
+
+} // namespace
+
+spv::Function *Emitter::mathHelper(const std::string &name, unsigned arity,
+                                   const std::function<spv::Id(std::vector<spv::Id>)> &body,
+                                   bool doubleParams, bool doubleResult) {
+  if (auto it = mathHelpers.find(name); it != mathHelpers.end())
+    return it->second;
+  builder.addCapability(spv::CapabilityFloat64);
+  builder.addCapability(spv::CapabilityInt64);
+  capabilities.insert("Float64");
+  capabilities.insert("Int64");
+  spv::Block *saved = builder.getBuildPoint();
+  spv::Id param = builder.makeFloatType(doubleParams ? 64 : 32);
+  spv::Id result = builder.makeFloatType(doubleResult ? 64 : 32);
+  std::vector<spv::Id> params(arity, param);
+  std::vector<std::vector<spv::Decoration>> precisions(arity);
+  spv::Block *entry = nullptr;
+  spv::Function *function = builder.makeFunctionEntry(spv::NoPrecision, result, name.c_str(),
+                                                      params, {}, precisions, &entry);
+  mathHelpers[name] = function;
+  std::vector<spv::Id> args;
+  for (unsigned i = 0; i < arity; ++i)
+    args.push_back(function->getParamId(int(i)));
+  builder.makeReturn(false, body(args));
+  builder.leaveFunction();
+  builder.setBuildPoint(saved);
+  return function;
+}
+
+spv::Id Emitter::perLane(Type type, spv::Function *function, std::vector<spv::Id> args) {
+  auto vector = dyn_cast<VectorType>(type);
+  if (!vector)
+    return builder.createFunctionCall(function, args);
+  spv::Id f32 = builder.makeFloatType(32);
+  std::vector<spv::Id> results;
+  for (unsigned i = 0; i < unsigned(vector.getNumElements()); ++i) {
+    std::vector<spv::Id> lane;
+    for (spv::Id a : args)
+      lane.push_back(builder.createCompositeExtract(a, f32, i));
+    results.push_back(builder.createFunctionCall(function, lane));
+  }
+  return builder.createCompositeConstruct(regType(type), results);
+}
+
+spv::Id Emitter::expD(spv::Id x) {
+  spv::Function *f = mathHelper("luisa_exp_f64", 1, [&](std::vector<spv::Id> a) {
+    DoubleOps d(builder, glslImport);
+    // Beyond +-1200 the result is 0 or inf in f64 already.
+    spv::Id xc = d.sel(d.gt(a[0], d.c(1200)), d.c(1200),
+                       d.sel(d.lt(a[0], d.c(-1200)), d.c(-1200), a[0]));
+    spv::Id k = d.roundEven(d.mul(xc, d.c(1.44269504088896338700e+00)));
+    // ln2 in two parts, the first with 21 trailing zero bits: k * hi is exact.
+    spv::Id r = d.sub(d.sub(xc, d.mul(k, d.c(6.93147180369123816490e-01))),
+                      d.mul(k, d.c(1.90821492927058770002e-10)));
+    spv::Id p = d.poly(r, inverseFactorials(14)); // |r| <= 0.35: r^14/14! < 2^-60
+    spv::Id ki = builder.createUnaryOp(spv::OpConvertFToS, d.i32, k);
+    // Two steps, so that 2^k never leaves f64's range on its own.
+    spv::Id half = builder.createBinOp(spv::OpSDiv, d.i32, ki, builder.makeIntConstant(2));
+    spv::Id rest = builder.createBinOp(spv::OpISub, d.i32, ki, half);
+    spv::Id result = d.ldexp(d.ldexp(p, half), rest);
+    return d.sel(d.isnan(a[0]), a[0], result);
+  }, true, true);
+  return builder.createFunctionCall(f, {x});
+}
+
+namespace {
+
+/// log(x) as e * ln2 + log(m), m in [sqrt(1/2), sqrt(2)): the pair (e, log m).
+std::pair<spv::Id, spv::Id> logParts(DoubleOps &d, spv::Id x) {
+  spv::Builder &b = d.b;
+  spv::Id bits = d.bits(x);
+  spv::Id rawExponent = b.createUnaryOp(
+      spv::OpUConvert, d.u32,
+      b.createBinOp(spv::OpBitwiseAnd, d.u64,
+                    b.createBinOp(spv::OpShiftRightLogical, d.u64, bits, d.u64c(52)),
+                    d.u64c(0x7ff)));
+  spv::Id e = d.sub(b.createUnaryOp(spv::OpConvertUToF, d.f64, rawExponent), d.c(1023));
+  spv::Id m = d.fromBits(b.createBinOp(
+      spv::OpBitwiseOr, d.u64,
+      b.createBinOp(spv::OpBitwiseAnd, d.u64, bits, d.u64c(0x000fffffffffffffull)),
+      d.u64c(0x3ff0000000000000ull)));
+  spv::Id big = d.gt(m, d.c(1.41421356237309504880));
+  m = d.sel(big, d.mul(m, d.c(0.5)), m);
+  e = d.sel(big, d.add(e, d.c(1)), e);
+  // log m = 2 atanh(s), s = (m - 1) / (m + 1), |s| <= 0.1716.
+  spv::Id s = d.div(d.sub(m, d.c(1)), d.add(m, d.c(1)));
+  spv::Id z = d.mul(s, s);
+  std::vector<double> series;
+  for (int k = 0; k < 11; ++k)
+    series.push_back(1.0 / (2 * k + 1));
+  spv::Id logm = d.mul(d.mul(d.c(2), s), d.poly(z, series));
+  return {e, logm};
+}
+
+/// The C library's special values of log: -inf at 0, NaN below, inf at inf.
+spv::Id logSpecials(DoubleOps &d, spv::Id x, spv::Id value) {
+  value = d.sel(d.eq(x, d.inf()), d.inf(), value);
+  value = d.sel(d.eq(x, d.c(0)), d.neg(d.inf()), value);
+  value = d.sel(d.lt(x, d.c(0)), d.nan(), value);
+  return d.sel(d.isnan(x), x, value);
+}
+
+} // namespace
+
+spv::Id Emitter::logD(spv::Id x) {
+  spv::Function *f = mathHelper("luisa_log_f64", 1, [&](std::vector<spv::Id> a) {
+    DoubleOps d(builder, glslImport);
+    auto [e, logm] = logParts(d, a[0]);
+    return logSpecials(d, a[0], d.add(d.mul(e, d.c(6.93147180559945309417e-01)), logm));
+  }, true, true);
+  return builder.createFunctionCall(f, {x});
+}
+
+spv::Id Emitter::atanD(spv::Id x) {
+  spv::Function *f = mathHelper("luisa_atan_f64", 1, [&](std::vector<spv::Id> a) {
+    DoubleOps d(builder, glslImport);
+    spv::Id ax = d.abs(a[0]);
+    spv::Id invert = d.gt(ax, d.c(1));
+    spv::Id t = d.sel(invert, d.div(d.c(1), ax), ax);
+    // atan t = pi/6 + atan((t sqrt3 - 1) / (t + sqrt3)) above tan(pi/12).
+    spv::Id reduce = d.gt(t, d.c(0.26794919243112270));
+    const double sqrt3 = 1.73205080756887729353;
+    spv::Id u = d.sel(reduce, d.div(d.sub(d.mul(t, d.c(sqrt3)), d.c(1)), d.add(t, d.c(sqrt3))), t);
+    std::vector<double> series;
+    for (int k = 0; k < 15; ++k)
+      series.push_back((k % 2 ? -1.0 : 1.0) / (2 * k + 1));
+    spv::Id r = d.mul(u, d.poly(d.mul(u, u), series));
+    r = d.sel(reduce, d.add(r, d.c(5.23598775598298873077e-01)), r);
+    r = d.sel(invert, d.sub(d.c(1.57079632679489661923), r), r);
+    return d.copysign(r, a[0]);
+  }, true, true);
+  return builder.createFunctionCall(f, {x});
+}
+
+spv::Id Emitter::atan2D(spv::Id y, spv::Id x) {
+  spv::Function *f = mathHelper("luisa_atan2_f64", 2, [&](std::vector<spv::Id> a) {
+    DoubleOps d(builder, glslImport);
+    spv::Id yv = a[0], xv = a[1];
+    spv::Id ay = d.abs(yv), ax = d.abs(xv);
+    spv::Id theta = atanD(d.div(ay, ax));
+    spv::Id bothZero = d.land(d.eq(ay, d.c(0)), d.eq(ax, d.c(0)));
+    spv::Id bothInf = d.land(d.isinf(ay), d.isinf(ax));
+    theta = d.sel(bothZero, d.c(0), d.sel(bothInf, d.c(0.78539816339744830962), theta));
+    theta = d.sel(d.signbit(xv), d.sub(d.c(3.14159265358979323846), theta), theta);
+    return d.copysign(theta, yv);
+  }, true, true);
+  return builder.createFunctionCall(f, {y, x});
+}
+
+spv::Function *Emitter::trigFunction(int which) {
+  static const char *names[] = {"luisa_sin", "luisa_cos", "luisa_tan"};
+  spv::Function *f = mathHelper(names[which], 1, [&](std::vector<spv::Id> a) {
+    DoubleOps d(builder, glslImport);
+    spv::Builder &b = builder;
+    auto u32c = [&](uint32_t v) { return b.makeUintConstant(v); };
+    spv::Id xf = a[0];
+    spv::Id xd = d.toD(xf);
+    // Below 2^20: x - n pi/2 with pi/2 in three parts (33, 33 and 53 bits):
+    // n * each of the first two is exact.
+    spv::Id n = d.roundEven(d.mul(xd, d.c(6.36619772367581382433e-01)));
+    spv::Id rMedium = d.sub(d.sub(d.sub(xd, d.mul(n, d.c(1.57079632673412561417e+00))),
+                                  d.mul(n, d.c(6.07710050630396597660e-11))),
+                            d.mul(n, d.c(2.02226624879595063154e-21)));
+    spv::Id qMedium = b.createBinOp(
+        spv::OpBitwiseAnd, d.u32,
+        b.createUnaryOp(spv::OpBitcast, d.u32, b.createUnaryOp(spv::OpConvertFToS, d.i32, n)),
+        u32c(3));
+    // From 2^20 up: the 96 bits of 2/pi that matter for x's exponent times
+    // its 24-bit significand, in 32-bit limbs (Payne-Hanek).
+    spv::Id big = d.ge(d.abs(xd), d.c(1048576.0));
+    spv::Id xb = b.createTriOp(spv::OpSelect, d.f32, big, xf, b.makeFloatConstant(1048576.0f));
+    spv::Id bits = b.createUnaryOp(spv::OpBitcast, d.u32, xb);
+    spv::Id exponent = b.createBinOp(spv::OpBitwiseAnd, d.u32,
+                                     b.createBinOp(spv::OpShiftRightLogical, d.u32, bits, u32c(23)),
+                                     u32c(0xff));
+    // The window starts at bit e - 24 of 2/pi; the table starts 31 bits
+    // before its binary point.
+    spv::Id offset = b.createBinOp(spv::OpISub, d.u32, exponent, u32c(120));
+    spv::Id word = b.createBinOp(spv::OpShiftRightLogical, d.u32, offset, u32c(5));
+    spv::Id shift = b.createBinOp(spv::OpBitwiseAnd, d.u32, offset, u32c(31));
+    static const uint32_t twoOverPi[] = {0x00000000u, 0xa2f9836eu, 0x4e441529u, 0xfc2757d1u,
+                                         0xf534ddc0u, 0xdb629599u, 0x3c439041u, 0xfe5163abu,
+                                         0xdebbc561u, 0xb7246e3au};
+    std::vector<spv::Id> tableValues;
+    for (uint32_t w : twoOverPi)
+      tableValues.push_back(u32c(w));
+    spv::Id tableType = b.makeArrayType(d.u32, u32c(10), 0);
+    spv::Id table = b.createVariable(spv::NoPrecision, spv::StorageClassFunction, tableType,
+                                     "two_over_pi",
+                                     b.makeCompositeConstant(tableType, tableValues));
+    auto at = [&](uint32_t k) {
+      spv::Id index = b.createBinOp(spv::OpIAdd, d.u32, word, u32c(k));
+      spv::Id pointer = accessChain(spv::StorageClassFunction, table, {index});
+      return b.createUnaryOp(spv::OpUConvert, d.u64, b.createLoad(pointer, spv::NoPrecision));
+    };
+    spv::Id down = b.createUnaryOp(spv::OpUConvert, d.u64,
+                                   b.createBinOp(spv::OpISub, d.u32, u32c(32), shift));
+    spv::Id mask32 = d.u64c(0xffffffffu);
+    std::array<spv::Id, 3> window;
+    for (uint32_t k = 0; k < 3; ++k) {
+      spv::Id pair = b.createBinOp(spv::OpBitwiseOr, d.u64,
+                                   b.createBinOp(spv::OpShiftLeftLogical, d.u64, at(k), d.u64c(32)),
+                                   at(k + 1));
+      window[k] = b.createBinOp(spv::OpBitwiseAnd, d.u64,
+                                b.createBinOp(spv::OpShiftRightLogical, d.u64, pair, down), mask32);
+    }
+    spv::Id significand = b.createUnaryOp(
+        spv::OpUConvert, d.u64,
+        b.createBinOp(spv::OpBitwiseOr, d.u32, b.createBinOp(spv::OpBitwiseAnd, d.u32, bits, u32c(0x7fffff)),
+                      u32c(0x800000)));
+    auto mul64 = [&](spv::Id p, spv::Id q) { return b.createBinOp(spv::OpIMul, d.u64, p, q); };
+    auto shr = [&](spv::Id p, uint64_t s) {
+      return b.createBinOp(spv::OpShiftRightLogical, d.u64, p, d.u64c(s));
+    };
+    auto band = [&](spv::Id p, uint64_t m) { return b.createBinOp(spv::OpBitwiseAnd, d.u64, p, d.u64c(m)); };
+    spv::Id t0 = mul64(significand, window[2]);
+    spv::Id t1 = b.createBinOp(spv::OpIAdd, d.u64, mul64(significand, window[1]), shr(t0, 32));
+    spv::Id t2 = b.createBinOp(spv::OpIAdd, d.u64, mul64(significand, window[0]), shr(t1, 32));
+    spv::Id qBig = b.createUnaryOp(spv::OpUConvert, d.u32, band(shr(t2, 30), 3));
+    auto toDouble = [&](spv::Id v) { return b.createUnaryOp(spv::OpConvertUToF, d.f64, v); };
+    spv::Id fraction = d.add(d.add(d.mul(toDouble(band(t2, 0x3fffffff)), d.c(0x1p-30)),
+                                   d.mul(toDouble(band(t1, 0xffffffff)), d.c(0x1p-62))),
+                             d.mul(toDouble(band(t0, 0xffffffff)), d.c(0x1p-94)));
+    spv::Id upper = d.ge(fraction, d.c(0.5));
+    fraction = d.sel(upper, d.sub(fraction, d.c(1)), fraction);
+    qBig = b.createTriOp(spv::OpSelect, d.u32, upper, b.createBinOp(spv::OpIAdd, d.u32, qBig, u32c(1)), qBig);
+    spv::Id rBig = d.mul(fraction, d.c(1.57079632679489661923));
+    // A negative x: -(q + f).
+    spv::Id negative = d.lt(xd, d.c(0));
+    rBig = d.sel(negative, d.neg(rBig), rBig);
+    qBig = b.createTriOp(spv::OpSelect, d.u32, negative, b.createBinOp(spv::OpISub, d.u32, u32c(4), qBig), qBig);
+    spv::Id r = d.sel(big, rBig, rMedium);
+    spv::Id q = b.createBinOp(spv::OpBitwiseAnd, d.u32,
+                              b.createTriOp(spv::OpSelect, d.u32, big, qBig, qMedium), u32c(3));
+    // |r| <= pi/4: Taylor series to r^17 and r^18.
+    spv::Id z = d.mul(r, r);
+    spv::Id sine = d.mul(r, d.poly(z, inverseFactorials(9, 1, 2, true)));
+    spv::Id cosine = d.poly(z, inverseFactorials(10, 0, 2, true));
+    auto quadrant = [&](uint32_t k) { return b.createBinOp(spv::OpIEqual, d.bt, q, u32c(k)); };
+    spv::Id result;
+    if (which == 0)
+      result = d.sel(quadrant(0), sine, d.sel(quadrant(1), cosine,
+                                               d.sel(quadrant(2), d.neg(sine), d.neg(cosine))));
+    else if (which == 1)
+      result = d.sel(quadrant(0), cosine, d.sel(quadrant(1), d.neg(sine),
+                                                 d.sel(quadrant(2), d.neg(cosine), sine)));
+    else
+      result = d.sel(b.createBinOp(spv::OpIEqual, d.bt, b.createBinOp(spv::OpBitwiseAnd, d.u32, q, u32c(1)), u32c(0)),
+                     d.div(sine, cosine), d.neg(d.div(cosine, sine)));
+    spv::Id out = d.toF(result);
+    // Tiny x: sin x and tan x round to x (keeping -0); inf and NaN: NaN.
+    if (which != 1)
+      out = b.createTriOp(spv::OpSelect, d.f32, d.lt(d.abs(xd), d.c(0x1p-13)), xf, out);
+    spv::Id invalid = d.lor(d.isnan(xd), d.isinf(xd));
+    return b.createTriOp(spv::OpSelect, d.f32, invalid,
+                         b.makeFloatConstant(std::numeric_limits<float>::quiet_NaN()), out);
+  });
+  return f;
+}
+
+spv::Function *Emitter::preciseFunction(StringRef name) {
+  if (name == "sin" || name == "cos" || name == "tan") {
+    return trigFunction(name == "sin" ? 0 : name == "cos" ? 1 : 2);
+  }
+  std::string key = ("luisa_" + name).str();
+  unsigned arity = name == "pow" || name == "atan2" ? 2 : 1;
+  return mathHelper(key, arity, [&, name](std::vector<spv::Id> a) -> spv::Id {
+    DoubleOps d(builder, glslImport);
+    spv::Builder &b = builder;
+    spv::Id x = d.toD(a[0]);
+    spv::Id one = d.c(1);
+    auto tiny = [&](spv::Id v) { return d.lt(d.abs(v), d.c(0x1p-10)); };
+    auto cube = [&](spv::Id v) { return d.mul(d.mul(v, v), v); };
+    spv::Id r = 0;
+    if (name == "asin" || name == "acos") {
+      spv::Id root = d.sqrt(d.mul(d.sub(one, x), d.add(one, x)));
+      r = name == "asin" ? atan2D(x, root) : atan2D(root, x);
+      r = d.sel(d.gt(d.abs(x), one), d.nan(), r);
+    } else if (name == "atan") {
+      r = atanD(x);
+    } else if (name == "atan2") {
+      r = atan2D(x, d.toD(a[1]));
+    } else if (name == "sinh" || name == "cosh") {
+      spv::Id e = expD(d.abs(x));
+      spv::Id inverse = d.div(one, e);
+      if (name == "sinh") {
+        r = d.copysign(d.mul(d.sub(e, inverse), d.c(0.5)), x);
+        r = d.sel(tiny(x), d.add(x, d.div(cube(x), d.c(6))), r);
+      } else {
+        r = d.mul(d.add(e, inverse), d.c(0.5));
+      }
+    } else if (name == "tanh") {
+      spv::Id e = expD(d.mul(d.abs(x), d.c(2)));
+      r = d.div(d.sub(e, one), d.add(e, one));
+      r = d.sel(d.gt(d.abs(x), d.c(22)), one, r);
+      r = d.copysign(r, x);
+      r = d.sel(tiny(x), d.sub(x, d.div(cube(x), d.c(3))), r);
+    } else if (name == "asinh") {
+      spv::Id ax = d.abs(x);
+      r = d.copysign(logD(d.add(ax, d.sqrt(d.add(d.mul(ax, ax), one)))), x);
+      r = d.sel(tiny(x), d.sub(x, d.div(cube(x), d.c(6))), r);
+      r = d.sel(d.isinf(x), x, r);
+    } else if (name == "acosh") {
+      r = logD(d.add(x, d.sqrt(d.sub(d.mul(x, x), one))));
+      r = d.sel(d.eq(x, d.inf()), x, r);
+      r = d.sel(d.lt(x, one), d.nan(), r);
+    } else if (name == "atanh") {
+      r = d.mul(logD(d.div(d.add(one, x), d.sub(one, x))), d.c(0.5));
+      r = d.sel(tiny(x), d.add(x, d.div(cube(x), d.c(3))), r);
+      r = d.sel(d.gt(d.abs(x), one), d.nan(), r);
+    } else if (name == "exp") {
+      r = expD(x);
+    } else if (name == "exp2") {
+      r = expD(d.mul(x, d.c(6.93147180559945309417e-01)));
+    } else if (name == "expm1") {
+      r = d.sub(expD(x), one);
+      r = d.sel(tiny(x), d.mul(x, d.poly(x, {1.0, 1.0 / 2, 1.0 / 6, 1.0 / 24, 1.0 / 120})), r);
+    } else if (name == "log") {
+      r = logD(x);
+    } else if (name == "log2" || name == "log10") {
+      auto [e, logm] = logParts(d, x);
+      r = name == "log2"
+              ? d.add(e, d.mul(logm, d.c(1.44269504088896340736)))
+              : d.add(d.mul(e, d.c(3.01029995663981195214e-01)),
+                      d.mul(logm, d.c(4.34294481903251827651e-01)));
+      r = logSpecials(d, x, r);
+    } else if (name == "log1p") {
+      r = logD(d.add(one, x));
+      r = d.sel(tiny(x), d.mul(x, d.poly(x, {1.0, -1.0 / 2, 1.0 / 3, -1.0 / 4, 1.0 / 5})), r);
+    } else if (name == "cbrt") {
+      r = d.copysign(expD(d.div(logD(d.abs(x)), d.c(3))), x);
+      r = d.sel(d.lor(d.eq(x, d.c(0)), d.isinf(x)), x, r);
+    } else if (name == "pow") {
+      spv::Id y = d.toD(a[1]);
+      spv::Id magnitude = expD(d.mul(y, logD(d.abs(x))));
+      // y's parity, for a negative base; infinities count as even.
+      spv::Id integer = d.eq(d.floor(y), y);
+      spv::Id halfY = d.mul(y, d.c(0.5));
+      spv::Id odd = d.land(d.land(integer, d.lt(d.abs(y), d.c(0x1p53))),
+                           b.createUnaryOp(spv::OpLogicalNot, d.bt, d.eq(d.floor(halfY), halfY)));
+      r = d.sel(d.land(d.signbit(x), odd), d.neg(magnitude), magnitude);
+      spv::Id finiteY = b.createUnaryOp(spv::OpLogicalNot, d.bt, d.lor(d.isinf(y), d.isnan(y)));
+      spv::Id finiteNegative = d.land(d.lt(x, d.c(0)),
+                                      b.createUnaryOp(spv::OpLogicalNot, d.bt, d.isinf(x)));
+      r = d.sel(d.land(d.land(finiteNegative, finiteY),
+                       b.createUnaryOp(spv::OpLogicalNot, d.bt, integer)),
+                d.nan(), r);
+      // pow(+-1, +-inf) = 1, pow(1, y) = 1, pow(x, +-0) = 1, even for NaN.
+      r = d.sel(d.land(d.eq(d.abs(x), one), d.isinf(y)), one, r);
+      r = d.sel(d.lor(d.eq(x, one), d.eq(y, d.c(0))), one, r);
+    }
+    return d.toF(r);
+  });
+}
+
+// ---------------------------------------------------------------------------
 // vector
 // ---------------------------------------------------------------------------
 
@@ -1422,7 +1925,7 @@ LogicalResult Emitter::emitVector(Operation &op) {
         return success();
       })
       .Case([&](vector::FMAOp f) {
-        if (elementOf(f.getType()).isF32())
+        if (elementOf(f.getType()).isF32() && preciseMath())
           define(f.getResult(), exactFma(f.getType(), value(f.getLhs()), value(f.getRhs()),
                                          value(f.getAcc())));
         else
@@ -2056,6 +2559,10 @@ void registerToSpirvTranslation() {
   static llvm::cl::opt<bool> text("luisa-spirv-text",
                                   llvm::cl::desc("SPIR-V: write the disassembly, not the binary"),
                                   llvm::cl::init(false));
+  static llvm::cl::opt<bool> fastMath(
+      "luisa-spirv-fast-math",
+      llvm::cl::desc("SPIR-V: the driver's GLSL.std.450 math, float ops may contract"),
+      llvm::cl::init(false));
   static llvm::cl::opt<bool> optimize("luisa-spirv-optimize",
                                       llvm::cl::desc("SPIR-V: run spirv-opt's performance passes"),
                                       llvm::cl::init(false));
@@ -2067,6 +2574,7 @@ void registerToSpirvTranslation() {
           return op->emitError("expected a module");
         CodegenOptions options;
         options.optimize = optimize;
+        options.fastMath = fastMath;
         FailureOr<std::vector<uint32_t>> binary = translateToSpirv(module, options);
         if (failed(binary))
           return failure();

@@ -45,6 +45,9 @@ ResourceCreationInfo VulkanDevice::create_shader(const ShaderModule &module,
   // spirv-opt would only add compile time: the drivers optimize themselves.
   luisa::spirv::CodegenOptions options;
   options.fastMath = option.fast_math;
+  // The precise math library computes in f64 with 64-bit integers; without
+  // them the driver's GLSL.std.450 built-ins serve (docs/runtime.md).
+  options.preciseMath = _core->features.float64 && _core->features.int64;
   options.optimize = false;
   options.debugLocations = true;
   llvm::SmallVector<luisa::spirv::KernelInfo> kernels;
@@ -79,6 +82,7 @@ ResourceCreationInfo VulkanDevice::create_shader(const ShaderModule &module,
     text << luisa::spirv::disassemble(*binary);
   }
   std::string key = std::string("fast_math=") + (options.fastMath ? "1" : "0") +
+                    ";precise_math=" + (options.preciseMath ? "1" : "0") +
                     ";optimize=" + (options.optimize ? "1" : "0");
   return create_shader_from_spirv(*binary, info, prepared.display_name(), prepared.usage(),
                                   key);

@@ -525,6 +525,13 @@ Core::~Core() {
   }
 }
 
+void Core::wait_queues_idle() {
+  for (auto &queue : queues) {
+    std::lock_guard lock{queue->mutex};
+    vkQueueWaitIdle(queue->queue);
+  }
+}
+
 VkResult Core::submit(Queue &queue, const VkSubmitInfo &info, VkFence fence) {
   std::lock_guard lock{queue.mutex};
   return vkQueueSubmit(queue.queue, 1, &info, fence);
@@ -656,8 +663,10 @@ VulkanShader::~VulkanShader() {
 }
 
 VulkanEvent::~VulkanEvent() {
-  if (semaphore)
+  if (semaphore) {
+    core->wait_queues_idle();
     vkDestroySemaphore(core->device, semaphore, nullptr);
+  }
 }
 
 void VulkanEvent::wait_submitted(uint64_t value) {
@@ -735,6 +744,10 @@ VulkanStream::~VulkanStream() {
     retire(true);
   } catch (...) {
   }
+  // A semaphore whose value was reached may still be in the driver's hands
+  // (lavapipe's queue thread touches it after signalling: destroying it
+  // at once crashed one run in a few hundred).
+  _core->wait_queues_idle();
   vkDestroyCommandPool(_core->device, _command_pool, nullptr);
   vkDestroySemaphore(_core->device, _timeline, nullptr);
 }

@@ -200,6 +200,8 @@ struct Core {
   Features features;
   uint32_t queue_family = 0;
   std::vector<std::unique_ptr<Queue>> queues;
+  /// vkQueueWaitIdle on every queue, each under its mutex.
+  void wait_queues_idle();
   std::unique_ptr<MemoryAllocator> allocator;
 
   /// For short work done at once (zero-filling new resources).

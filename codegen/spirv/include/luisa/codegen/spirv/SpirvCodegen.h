@@ -62,6 +62,12 @@ namespace luisa::spirv {
 struct CodegenOptions {
   /// Allow reassociation and contraction (no NoContraction decorations).
   bool fastMath = false;
+  /// Without fast math: compute the f32 transcendental functions, fmod and
+  /// fma with Luisa's precise library (in f64, within the ULP bounds of
+  /// docs/dsl.md; needs Float64 and Int64) rather than GLSL.std.450's, whose
+  /// accuracy is the driver's. A backend turns it off for a device without
+  /// 64-bit types.
+  bool preciseMath = true;
   /// Run spirv-opt's performance passes on the validated binary.
   bool optimize = false;
   /// Emit OpLine debug locations back to the DSL source.
