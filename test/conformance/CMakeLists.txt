@@ -23,19 +23,9 @@ target_link_libraries(luisa-conformance PRIVATE
 # The host references must round like the kernels: no contraction to FMA.
 target_compile_options(luisa-conformance PRIVATE -ffp-contract=off)
 
-# Tests the Vulkan backend does not pass yet (issue #7; docs/codegen.md,
-# "SPIR-V", says why). They are left out of conformance.vulkan, not hidden:
-# `luisa-conformance --backend=vulkan` runs them all.
-set(LUISA_VULKAN_CONFORMANCE_GAPS
-  Conformance.FloatImagesInEveryStorage)   # lavapipe's unorm-to-float conversion is 1 ulp off
-list(JOIN LUISA_VULKAN_CONFORMANCE_GAPS ":" vulkan_gaps)
 foreach(backend cpu opencl vulkan)
-  set(filter)
-  if(backend STREQUAL "vulkan")
-    set(filter "--gtest_filter=-${vulkan_gaps}")
-  endif()
   add_test(NAME conformance.${backend}
-    COMMAND luisa-conformance --backend=${backend} ${filter})
+    COMMAND luisa-conformance --backend=${backend})
   set_tests_properties(conformance.${backend} PROPERTIES
     LABELS conformance
     SKIP_REGULAR_EXPRESSION "SKIPPED: backend"

@@ -78,6 +78,8 @@ struct Resource {
   spv::Id size = 0;
   /// Images and volumes: uvec4 (width, height, depth, storage).
   spv::Id desc = 0;
+  /// Float images: the same image through a uint view (unorm storage).
+  spv::Id rawVariable = 0;
   unsigned binding = 0;
 };
 
@@ -604,6 +606,19 @@ LogicalResult Emitter::emitKernel(KernelOp op, KernelInfo &info) {
       resources[i].variable = var;
       resources[i].binding = binding;
       info.arguments[i].binding = binding++;
+      if (kind == PixelKind::Float) {
+        spv::Id rawType = builder.makeImageType(builder.makeUintType(32),
+                                                volume ? spv::Dim3D : spv::Dim2D, false, false,
+                                                false, 2, spv::ImageFormatUnknown);
+        spv::Id raw = builder.createVariable(spv::NoPrecision, spv::StorageClassUniformConstant,
+                                             rawType,
+                                             (prefix + "_a" + std::to_string(i) + "_raw").c_str());
+        builder.addDecoration(raw, spv::DecorationDescriptorSet, 0);
+        builder.addDecoration(raw, spv::DecorationBinding, int(binding));
+        kernelState.interface.insert(raw);
+        resources[i].rawVariable = raw;
+        info.arguments[i].rawBinding = binding++;
+      }
     }
   }
 
@@ -2211,6 +2226,41 @@ LogicalResult Emitter::emitLuisa(Operation &op) {
                                             image, value(r.getCoord()));
         if (isInt)
           texel = builder.createUnaryOp(spv::OpBitcast, regType(r.getType()), texel);
+        if (res.rawVariable) {
+          // Unorm storage (PixelStorage codes 0-5): the integers through
+          // the uint view, divided by 255 or 65535 (one rounding); the
+          // channels the storage lacks read (0, 0, 0, 1).
+          spv::Id uint = builder.makeUintType(32), f32 = builder.makeFloatType(32);
+          spv::Id uvec4 = builder.makeVectorType(uint, 4), vec4 = regType(r.getType());
+          spv::Id bt = builder.makeBoolType();
+          spv::Id storage = builder.createCompositeExtract(res.desc, uint, 3);
+          spv::Id unorm = builder.createBinOp(spv::OpULessThan, bt, storage, uintConstant(6));
+          spv::Id isByte = builder.createBinOp(spv::OpULessThan, bt, storage, uintConstant(3));
+          spv::Id channels = builder.createTriOp(
+              spv::OpSelect, uint,
+              builder.createBinOp(spv::OpIEqual, bt,
+                                  builder.createBinOp(spv::OpUMod, uint, storage, uintConstant(3)),
+                                  uintConstant(2)),
+              uintConstant(4),
+              builder.createBinOp(spv::OpIAdd, uint,
+                                  builder.createBinOp(spv::OpUMod, uint, storage, uintConstant(3)),
+                                  uintConstant(1)));
+          spv::Id rawImage = builder.createLoad(res.rawVariable, spv::NoPrecision);
+          spv::Id rawTexel = builder.createBinOp(spv::OpImageRead, uvec4, rawImage, value(r.getCoord()));
+          spv::Id scale = builder.createTriOp(spv::OpSelect, f32, isByte, builder.makeFloatConstant(255.0f),
+                                              builder.makeFloatConstant(65535.0f));
+          std::vector<spv::Id> lanesOut;
+          for (unsigned c = 0; c < 4; ++c) {
+            spv::Id v = builder.createUnaryOp(spv::OpConvertUToF, f32,
+                                              builder.createCompositeExtract(rawTexel, uint, c));
+            spv::Id converted = precise(builder.createBinOp(spv::OpFDiv, f32, v, scale));
+            spv::Id present = builder.createBinOp(spv::OpULessThan, bt, uintConstant(c), channels);
+            spv::Id missing = builder.makeFloatConstant(c == 3 ? 1.0f : 0.0f);
+            lanesOut.push_back(builder.createTriOp(spv::OpSelect, f32, present, converted, missing));
+          }
+          spv::Id exact = builder.createCompositeConstruct(vec4, lanesOut);
+          texel = builder.createTriOp(spv::OpSelect, vec4, unorm, exact, texel);
+        }
         define(r.getResult(), texel);
         return success();
       })
@@ -2237,6 +2287,58 @@ LogicalResult Emitter::emitLuisa(Operation &op) {
           texel = builder.createBinOp(kind == PixelKind::Int ? spv::OpShiftRightArithmetic
                                                              : spv::OpShiftRightLogical,
                                       uvec4, texel, shifts);
+        }
+        if (kind == PixelKind::Float) {
+          // HALF storage (codes 9-11): round to half precision here, to
+          // nearest even (drivers' conversions may truncate); the device's
+          // conversion of the rounded value is then exact.
+          spv::Id uint = builder.makeUintType(32);
+          spv::Id uvec4 = builder.makeVectorType(uint, 4), vec4 = regType(w.getValue().getType());
+          spv::Id bt = builder.makeBoolType(), bvec4 = builder.makeVectorType(bt, 4);
+          auto splat4 = [&](spv::Id scalar, spv::Id type) {
+            return builder.makeCompositeConstant(type, {scalar, scalar, scalar, scalar});
+          };
+          spv::Id storage = builder.createCompositeExtract(res.desc, uint, 3);
+          spv::Id isHalf = builder.createBinOp(
+              spv::OpLogicalAnd, bt,
+              builder.createBinOp(spv::OpUGreaterThanEqual, bt, storage, uintConstant(9)),
+              builder.createBinOp(spv::OpULessThanEqual, bt, storage, uintConstant(11)));
+          spv::Id magnitude = builder.createBuiltinCall(vec4, glslImport, GLSLstd450FAbs, {texel});
+          spv::Id exponent = builder.createBinOp(
+              spv::OpShiftRightLogical, uvec4, builder.createUnaryOp(spv::OpBitcast, uvec4, magnitude),
+              splat4(uintConstant(23), uvec4));
+          // The quantum: 2^(max(e, -14) - 10) in half terms, as f32 bits.
+          spv::Id quantumExponent = builder.createBinOp(
+              spv::OpISub, uvec4,
+              builder.createBuiltinCall(uvec4, glslImport, GLSLstd450UMax,
+                                        {exponent, splat4(uintConstant(113), uvec4)}),
+              splat4(uintConstant(10), uvec4));
+          spv::Id quantum = builder.createUnaryOp(
+              spv::OpBitcast, vec4,
+              builder.createBinOp(spv::OpShiftLeftLogical, uvec4, quantumExponent,
+                                  splat4(uintConstant(23), uvec4)));
+          spv::Id inverse = builder.createUnaryOp(
+              spv::OpBitcast, vec4,
+              builder.createBinOp(spv::OpShiftLeftLogical, uvec4,
+                                  builder.createBinOp(spv::OpISub, uvec4, splat4(uintConstant(254), uvec4),
+                                                      quantumExponent),
+                                  splat4(uintConstant(23), uvec4)));
+          spv::Id rounded = precise(builder.createBinOp(
+              spv::OpFMul, vec4,
+              builder.createBuiltinCall(vec4, glslImport, GLSLstd450RoundEven,
+                                        {precise(builder.createBinOp(spv::OpFMul, vec4, texel, inverse))}),
+              quantum));
+          spv::Id tooLarge = builder.createBinOp(
+              spv::OpFOrdGreaterThan, bvec4,
+              builder.createBuiltinCall(vec4, glslImport, GLSLstd450FAbs, {rounded}),
+              splat4(builder.makeFloatConstant(65504.0f), vec4));
+          spv::Id infinity = builder.createBuiltinCall(
+              vec4, glslImport, GLSLstd450FSign, {rounded});
+          infinity = precise(builder.createBinOp(
+              spv::OpFMul, vec4, infinity,
+              splat4(builder.makeFloatConstant(std::numeric_limits<float>::infinity()), vec4)));
+          rounded = builder.createTriOp(spv::OpSelect, vec4, tooLarge, infinity, rounded);
+          texel = builder.createTriOp(spv::OpSelect, vec4, isHalf, rounded, texel);
         }
         if (kind == PixelKind::Int)
           texel = builder.createUnaryOp(spv::OpBitcast,

@@ -70,7 +70,7 @@ ResourceCreationInfo VulkanDevice::create_shader(const ShaderModule &module,
   info.capabilities = kernel->capabilities;
   for (const luisa::spirv::ArgumentInfo &a : kernel->arguments)
     info.arguments.push_back({convert(a.kind), a.size, a.alignment, a.elementStride,
-                              a.pixelKind, a.offset, a.binding});
+                              a.pixelKind, a.offset, a.binding, a.rawBinding});
 
   // For looking at what the code generator emitted.
   if (const char *dump = std::getenv("LUISA_VULKAN_DUMP_DIR"); dump && *dump) {

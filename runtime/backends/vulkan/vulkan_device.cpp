@@ -1819,6 +1819,10 @@ VulkanCommand VulkanDevice::prepare_dispatch(ShaderDispatchCommand &command,
       uint32_t desc[4] = {t->size[0], t->size[1], t->size[2], uint32_t(t->storage)};
       put(expected.offset, desc, sizeof(desc));
       images.push_back({expected.binding, view});
+      if (expected.raw_binding)
+        // A uint view where the storage is unorm; any view otherwise (the
+        // kernel does not read it then).
+        images.push_back({expected.raw_binding, t->views[2] ? t->views[2] : view});
       keep_alive.push_back(std::move(t));
       break;
     }
@@ -2024,6 +2028,11 @@ ResourceCreationInfo VulkanDevice::create_shader_from_spirv(const std::vector<ui
                                : VK_DESCRIPTOR_TYPE_STORAGE_IMAGE,
                         1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr});
     (buffer ? shader->buffer_bindings : shader->image_bindings)++;
+    if (a.raw_binding) {
+      bindings.push_back({a.raw_binding, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE, 1,
+                          VK_SHADER_STAGE_COMPUTE_BIT, nullptr});
+      shader->image_bindings++;
+    }
   }
   VkDescriptorSetLayoutCreateInfo set_info{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
   set_info.bindingCount = uint32_t(bindings.size());

@@ -272,6 +272,9 @@ struct VulkanArgument {
   unsigned pixel_kind = 0;
   uint32_t offset = 0;
   uint32_t binding = 0;
+  /// Float images: the binding of the uint view the kernel reads unorm
+  /// storage through (0: none).
+  uint32_t raw_binding = 0;
 };
 
 struct VulkanKernelInfo {

@@ -30,7 +30,9 @@
 //                    ArgumentInfo::pixelKind says; the backend binds a
 //                    VkImageView whose format has that numeric type (for
 //                    int/uint images of BYTE/SHORT/INT storage, the _SINT or
-//                    _UINT format of the storage) in VK_IMAGE_LAYOUT_GENERAL
+//                    _UINT format of the storage) in VK_IMAGE_LAYOUT_GENERAL;
+//                    float images have a second binding (rawBinding) for a
+//                    _UINT view of unorm storage, which reads use
 //
 // and a push constant block of one uvec4, (dispatch size x, y, z, 0). The
 // layouts need the scalarBlockLayout feature (Vulkan 1.2 core, lavapipe and
@@ -90,6 +92,12 @@ struct ArgumentInfo {
   /// Buffers, images and volumes: the descriptor binding of its storage
   /// buffer or storage image (set 0; binding 0 is the argument buffer).
   uint32_t binding = 0;
+  /// Float images and volumes: a second storage image binding, with
+  /// sampled type uint, that the backend binds to a _UINT view of unorm
+  /// (BYTE, SHORT) storage: the kernel reads the integers and converts them
+  /// itself, exactly (drivers' unorm-to-float conversions may be an ulp
+  /// off). For other storages it may bind any view: it is not read.
+  uint32_t rawBinding = 0;
 };
 
 struct KernelInfo {
