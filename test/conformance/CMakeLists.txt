@@ -53,7 +53,7 @@ set(LUISA_PIPELINE_VARIANTS
   "no-unroll:luisa-devirtualize,luisa-narrow-scopes,luisa-licm,canonicalize,cse,luisa-devirtualize,luisa-licm"
   "no-cleanup:luisa-devirtualize,luisa-narrow-scopes,luisa-licm,luisa-unroll,luisa-devirtualize,luisa-licm"
   "unroll-by-4:luisa-devirtualize,luisa-narrow-scopes,luisa-licm,luisa-unroll{factor=4},canonicalize,cse,luisa-devirtualize,luisa-licm")
-foreach(backend cpu opencl)
+foreach(backend cpu opencl vulkan)
   foreach(variant ${LUISA_PIPELINE_VARIANTS})
     string(FIND "${variant}" ":" colon)
     string(SUBSTRING "${variant}" 0 ${colon} label)
@@ -64,6 +64,6 @@ foreach(backend cpu opencl)
     set_tests_properties(conformance.${backend}.pipeline.${label} PROPERTIES
       LABELS "conformance;passes"
       SKIP_REGULAR_EXPRESSION "SKIPPED: backend"
-      ENVIRONMENT "LUISA_PIPELINE=${pipeline};POCL_CACHE_DIR=${CMAKE_BINARY_DIR}/pocl-cache;LUISA_CACHE_DIR=${CMAKE_BINARY_DIR}/luisa-cache")
+      ENVIRONMENT "LUISA_PIPELINE=${pipeline};POCL_CACHE_DIR=${CMAKE_BINARY_DIR}/pocl-cache;LUISA_CACHE_DIR=${CMAKE_BINARY_DIR}/luisa-cache;XDG_RUNTIME_DIR=${CMAKE_BINARY_DIR}")
   endforeach()
 endforeach()

@@ -4,7 +4,8 @@
 // cache directory: both succeed with correct results, the directory ends up
 // with one complete entry and no temporary file, and a third process loads
 // the kernel from it. On every backend this build has (one without a device
-// here is skipped).
+// here is skipped): cpu object code, OpenCL program binaries, Vulkan pipeline
+// caches.
 //
 //===----------------------------------------------------------------------===//
 
@@ -122,5 +123,5 @@ TEST_P(SharedShaderCache, TwoProcessesCompileTheSameKernelAtOnce) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Backends, SharedShaderCache,
-                         ::testing::Values("cpu", "opencl"),
+                         ::testing::Values("cpu", "opencl", "vulkan"),
                          [](const auto &info) { return info.param; });
