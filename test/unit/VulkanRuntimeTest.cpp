@@ -838,3 +838,21 @@ TEST(Vulkan, PipelinesAreKeptInTheShaderCache) {
   // Mesa's own cache went under LUISA_CACHE_DIR too, when it was unset.
   std::filesystem::remove_all(dir);
 }
+
+TEST(Vulkan, DispatchesBeyondTheDeviceGroupCountGoInPieces) {
+  REQUIRE_VULKAN();
+  // 65537 blocks of 256 threads: more than lavapipe's 65535 per dispatch.
+  Kernel1D kernel = [](BufferUInt marks) {
+    UInt i = dispatch_id().x;
+    $if (i % 4096u == 0u) { marks.write(i / 4096u, i + 1u); };
+  };
+  auto shader = DEVICE.compile(kernel);
+  constexpr uint32_t threads = 65537u * 256u;
+  constexpr uint32_t marks = (threads + 4095u) / 4096u;
+  Stream stream = DEVICE.create_stream();
+  Buffer<uint> b = DEVICE.create_buffer<uint>(marks);
+  std::vector<uint> got(marks);
+  stream << shader(b).dispatch(threads) << b.copy_to(got.data()) << synchronize();
+  for (uint32_t m = 0; m < marks; ++m)
+    ASSERT_EQ(got[m], m * 4096u + 1u) << m;
+}

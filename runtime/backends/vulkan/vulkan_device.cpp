@@ -1839,13 +1839,13 @@ VulkanCommand VulkanDevice::prepare_dispatch(ShaderDispatchCommand &command,
   for (int d = 0; d < 3; ++d) {
     groups[d] = uint32_t((uint64_t(size[d]) + block[d] - 1) / block[d]);
     whole_blocks = whole_blocks && size[d] % block[d] == 0;
-    if (groups[d] > limits.maxComputeWorkGroupCount[d])
-      throw RuntimeError("kernel " + shader->display_name + ": dispatch size " +
-                         size_text(size) + " needs " + std::to_string(groups[d]) +
-                         " blocks in dimension " + std::to_string(d) + ", more than the " +
-                         std::to_string(limits.maxComputeWorkGroupCount[d]) + " of " +
-                         _core->name);
   }
+  // More blocks than the device dispatches at once go in pieces, each
+  // from its base block (vkCmdDispatchBase: the invocation ids count from
+  // it, so the kernel sees one dispatch).
+  std::array<uint32_t, 3> max_groups{limits.maxComputeWorkGroupCount[0],
+                                     limits.maxComputeWorkGroupCount[1],
+                                     limits.maxComputeWorkGroupCount[2]};
   if (info.uses_barrier && !whole_blocks)
     throw RuntimeError("kernel " + shader->display_name + ": dispatch size " +
                        size_text(size) + " is not a multiple of the block size " +
@@ -1866,7 +1866,7 @@ VulkanCommand VulkanDevice::prepare_dispatch(ShaderDispatchCommand &command,
   result.descriptor_images = uint32_t(images.size());
   result.keep_alive = std::move(keep_alive);
   result.record = [shader = shader.get(), arena, offset, range = VkDeviceSize(bytes.size()),
-                   buffers = std::move(buffers), images = std::move(images), groups,
+                   buffers = std::move(buffers), images = std::move(images), groups, max_groups,
                    push = std::array<uint32_t, 4>{size[0], size[1], size[2], 0},
                    what = result.what](VkCommandBuffer cb, DescriptorAllocator *descriptors) {
     VkDescriptorSet set = descriptors->allocate(shader->set_layout, what);
@@ -1901,7 +1901,12 @@ VulkanCommand VulkanDevice::prepare_dispatch(ShaderDispatchCommand &command,
                             1, &set, 0, nullptr);
     vkCmdPushConstants(cb, shader->pipeline_layout, VK_SHADER_STAGE_COMPUTE_BIT, 0,
                        sizeof(push), push.data());
-    vkCmdDispatch(cb, groups[0], groups[1], groups[2]);
+    for (uint32_t z = 0; z < groups[2]; z += max_groups[2])
+      for (uint32_t y = 0; y < groups[1]; y += max_groups[1])
+        for (uint32_t x = 0; x < groups[0]; x += max_groups[0])
+          vkCmdDispatchBase(cb, x, y, z, std::min(max_groups[0], groups[0] - x),
+                            std::min(max_groups[1], groups[1] - y),
+                            std::min(max_groups[2], groups[2] - z));
   };
   return result;
 }
@@ -2081,6 +2086,8 @@ ResourceCreationInfo VulkanDevice::create_shader_from_spirv(const std::vector<ui
   } destroy_cache{device, cache};
 
   VkComputePipelineCreateInfo pipeline_info{VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO};
+  // Dispatches beyond maxComputeWorkGroupCount go in pieces from a base.
+  pipeline_info.flags = VK_PIPELINE_CREATE_DISPATCH_BASE_BIT;
   pipeline_info.stage = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO};
   pipeline_info.stage.stage = VK_SHADER_STAGE_COMPUTE_BIT;
   pipeline_info.stage.module = shader->module;
