@@ -10,7 +10,7 @@ packages=(
   cmake ninja-build ccache make python3 libzstd-dev bc
   # SPIR-V and Vulkan.
   spirv-tools spirv-headers glslang-dev glslang-tools
-  libvulkan-dev mesa-vulkan-drivers
+  libvulkan-dev mesa-vulkan-drivers vulkan-validationlayers
   # OpenCL.
   ocl-icd-opencl-dev opencl-headers pocl-opencl-icd clinfo
   # Ray tracing and images.

@@ -39,6 +39,14 @@ set_tests_properties(conformance.opencl PROPERTIES
 # silences Mesa's warning about it.
 set_tests_properties(conformance.vulkan PROPERTIES
   ENVIRONMENT "LUISA_CACHE_DIR=${CMAKE_BINARY_DIR}/luisa-cache;MESA_SHADER_CACHE_DIR=${CMAKE_BINARY_DIR}/luisa-cache/mesa;XDG_RUNTIME_DIR=${CMAKE_BINARY_DIR}")
+# The suite on vulkan again under the Khronos validation layer (package
+# vulkan-validationlayers): any validation error fails it.
+add_test(NAME conformance.vulkan.validation COMMAND luisa-conformance --backend=vulkan)
+set_tests_properties(conformance.vulkan.validation PROPERTIES
+  LABELS conformance
+  SKIP_REGULAR_EXPRESSION "SKIPPED: backend;is not installed"
+  FAIL_REGULAR_EXPRESSION "Validation Error"
+  ENVIRONMENT "LUISA_VULKAN_VALIDATION=1;LUISA_CACHE_DIR=${CMAKE_BINARY_DIR}/luisa-cache;XDG_RUNTIME_DIR=${CMAKE_BINARY_DIR}")
 
 # The differential test of the IR passes (docs/passes.md): the whole suite
 # passes with the default pipeline (the entries above), with no pass, with

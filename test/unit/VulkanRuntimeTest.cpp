@@ -221,13 +221,17 @@ TEST(Vulkan, MesaCacheFollowsLuisaCacheDir) {
 }
 
 TEST(Vulkan, MissingCapabilitiesAreNamed) {
-  vulkan::Features all{true, true, true, true, true, true, true};
-  EXPECT_EQ(vulkan::missing_capabilities(all, {"Int8", "Int16", "Float16", "Int64", "Float64"}), "");
+  vulkan::Features all{true, true, true, true, true, true, true, true};
+  EXPECT_EQ(vulkan::missing_capabilities(
+                all, {"Int8", "Int16", "Float16", "Int64", "Float64", "Int64Atomics"}),
+            "");
   vulkan::Features some = all;
   some.float64 = false;
   some.storage8 = false;
-  EXPECT_EQ(vulkan::missing_capabilities(some, {"Int8", "Int64", "Float64"}),
-            "Int8 (shaderInt8 and storageBuffer8BitAccess), Float64 (shaderFloat64)");
+  some.int64_atomics = false;
+  EXPECT_EQ(vulkan::missing_capabilities(some, {"Int8", "Int64", "Float64", "Int64Atomics"}),
+            "Int8 (shaderInt8 and storageBuffer8BitAccess), Float64 (shaderFloat64), "
+            "Int64Atomics (shaderInt64 and shaderBufferInt64Atomics)");
 }
 
 TEST(Vulkan, KernelsNeedingWhatTheDeviceLacksAreRefused) {

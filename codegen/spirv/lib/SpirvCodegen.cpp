@@ -595,7 +595,6 @@ LogicalResult Emitter::emitKernel(KernelOp op, KernelInfo &info) {
       spv::Id imageType = builder.makeImageType(sampled, volume ? spv::Dim3D : spv::Dim2D,
                                                 false, false, false, 2,
                                                 spv::ImageFormatUnknown);
-      builder.addCapability(spv::CapabilityStorageImageReadWithoutFormat);
       builder.addCapability(spv::CapabilityStorageImageWriteWithoutFormat);
       spv::Id var = builder.createVariable(spv::NoPrecision, spv::StorageClassUniformConstant,
                                            imageType,
@@ -606,19 +605,19 @@ LogicalResult Emitter::emitKernel(KernelOp op, KernelInfo &info) {
       resources[i].variable = var;
       resources[i].binding = binding;
       info.arguments[i].binding = binding++;
-      if (kind == PixelKind::Float) {
-        spv::Id rawType = builder.makeImageType(builder.makeUintType(32),
-                                                volume ? spv::Dim3D : spv::Dim2D, false, false,
-                                                false, 2, spv::ImageFormatUnknown);
-        spv::Id raw = builder.createVariable(spv::NoPrecision, spv::StorageClassUniformConstant,
-                                             rawType,
-                                             (prefix + "_a" + std::to_string(i) + "_raw").c_str());
-        builder.addDecoration(raw, spv::DecorationDescriptorSet, 0);
-        builder.addDecoration(raw, spv::DecorationBinding, int(binding));
-        kernelState.interface.insert(raw);
-        resources[i].rawVariable = raw;
-        info.arguments[i].rawBinding = binding++;
-      }
+      // Reads: a sampled image of the texels' raw integers (OpImageFetch
+      // needs no format, unlike OpImageRead of a storage image).
+      spv::Id rawType = builder.makeImageType(builder.makeUintType(32),
+                                              volume ? spv::Dim3D : spv::Dim2D, false, false,
+                                              false, 1, spv::ImageFormatUnknown);
+      spv::Id raw = builder.createVariable(spv::NoPrecision, spv::StorageClassUniformConstant,
+                                           rawType,
+                                           (prefix + "_a" + std::to_string(i) + "_raw").c_str());
+      builder.addDecoration(raw, spv::DecorationDescriptorSet, 0);
+      builder.addDecoration(raw, spv::DecorationBinding, int(binding));
+      kernelState.interface.insert(raw);
+      resources[i].rawVariable = raw;
+      info.arguments[i].rawBinding = binding++;
     }
   }
 
@@ -2216,52 +2215,75 @@ LogicalResult Emitter::emitLuisa(Operation &op) {
         return success();
       })
       .Case([&](ImageReadOp r) {
+        // The raw integers through the sampled uint view, converted as the
+        // storage (PixelStorage code in desc.w) says: unorm BYTE/SHORT
+        // divided by 255 or 65535 (one rounding), HALF unpacked, FLOAT
+        // reinterpreted, signed channels sign-extended; the channels the
+        // storage lacks read (0, 0, 0, 1).
         const Resource &res = state().resources[r.getImage()];
-        spv::Id image = builder.createLoad(res.variable, spv::NoPrecision);
-        // int images read ivec4 (the view's numeric type), registers are
-        // unsigned.
-        bool isInt = pixelKindOf(r.getImage().getType()) == PixelKind::Int;
-        spv::Id ivec4 = builder.makeVectorType(builder.makeIntType(32), 4);
-        spv::Id texel = builder.createBinOp(spv::OpImageRead, isInt ? ivec4 : regType(r.getType()),
-                                            image, value(r.getCoord()));
-        if (isInt)
-          texel = builder.createUnaryOp(spv::OpBitcast, regType(r.getType()), texel);
-        if (res.rawVariable) {
-          // Unorm storage (PixelStorage codes 0-5): the integers through
-          // the uint view, divided by 255 or 65535 (one rounding); the
-          // channels the storage lacks read (0, 0, 0, 1).
-          spv::Id uint = builder.makeUintType(32), f32 = builder.makeFloatType(32);
-          spv::Id uvec4 = builder.makeVectorType(uint, 4), vec4 = regType(r.getType());
-          spv::Id bt = builder.makeBoolType();
-          spv::Id storage = builder.createCompositeExtract(res.desc, uint, 3);
-          spv::Id unorm = builder.createBinOp(spv::OpULessThan, bt, storage, uintConstant(6));
-          spv::Id isByte = builder.createBinOp(spv::OpULessThan, bt, storage, uintConstant(3));
-          spv::Id channels = builder.createTriOp(
-              spv::OpSelect, uint,
-              builder.createBinOp(spv::OpIEqual, bt,
-                                  builder.createBinOp(spv::OpUMod, uint, storage, uintConstant(3)),
-                                  uintConstant(2)),
-              uintConstant(4),
-              builder.createBinOp(spv::OpIAdd, uint,
-                                  builder.createBinOp(spv::OpUMod, uint, storage, uintConstant(3)),
-                                  uintConstant(1)));
-          spv::Id rawImage = builder.createLoad(res.rawVariable, spv::NoPrecision);
-          spv::Id rawTexel = builder.createBinOp(spv::OpImageRead, uvec4, rawImage, value(r.getCoord()));
-          spv::Id scale = builder.createTriOp(spv::OpSelect, f32, isByte, builder.makeFloatConstant(255.0f),
-                                              builder.makeFloatConstant(65535.0f));
-          std::vector<spv::Id> lanesOut;
-          for (unsigned c = 0; c < 4; ++c) {
-            spv::Id v = builder.createUnaryOp(spv::OpConvertUToF, f32,
-                                              builder.createCompositeExtract(rawTexel, uint, c));
-            spv::Id converted = precise(builder.createBinOp(spv::OpFDiv, f32, v, scale));
-            spv::Id present = builder.createBinOp(spv::OpULessThan, bt, uintConstant(c), channels);
+        PixelKind kind = pixelKindOf(r.getImage().getType());
+        spv::Id uint = builder.makeUintType(32), f32 = builder.makeFloatType(32);
+        spv::Id uvec4 = builder.makeVectorType(uint, 4);
+        spv::Id bt = builder.makeBoolType();
+        spv::Id storage = builder.createCompositeExtract(res.desc, uint, 3);
+        spv::Id group = builder.createBinOp(spv::OpUMod, uint, storage, uintConstant(3));
+        spv::Id channels = builder.createTriOp(
+            spv::OpSelect, uint, builder.createBinOp(spv::OpIEqual, bt, group, uintConstant(2)),
+            uintConstant(4), builder.createBinOp(spv::OpIAdd, uint, group, uintConstant(1)));
+        spv::Id rawImage = builder.createLoad(res.rawVariable, spv::NoPrecision);
+        Type coordType = r.getCoord().getType();
+        spv::Id coord = builder.createUnaryOp(
+            spv::OpBitcast, builder.makeVectorType(builder.makeIntType(32), int(lanes(coordType))),
+            value(r.getCoord()));
+        spv::Id rawTexel = builder.createOp(
+            spv::OpImageFetch, uvec4,
+            std::vector<spv::IdImmediate>{{true, rawImage},
+                                          {true, coord},
+                                          {false, unsigned(spv::ImageOperandsLodMask)},
+                                          {true, builder.makeIntConstant(0)}});
+        std::vector<spv::Id> lanesOut;
+        for (unsigned c = 0; c < 4; ++c) {
+          spv::Id v = builder.createCompositeExtract(rawTexel, uint, c);
+          spv::Id present = builder.createBinOp(spv::OpULessThan, bt, uintConstant(c), channels);
+          if (kind == PixelKind::Float) {
+            spv::Id isByte = builder.createBinOp(spv::OpULessThan, bt, storage, uintConstant(3));
+            spv::Id isUnorm = builder.createBinOp(spv::OpULessThan, bt, storage, uintConstant(6));
+            spv::Id isHalf = builder.createBinOp(spv::OpULessThan, bt, storage, uintConstant(12));
+            spv::Id scale = builder.createTriOp(spv::OpSelect, f32, isByte,
+                                                builder.makeFloatConstant(255.0f),
+                                                builder.makeFloatConstant(65535.0f));
+            spv::Id unorm = precise(builder.createBinOp(
+                spv::OpFDiv, f32, builder.createUnaryOp(spv::OpConvertUToF, f32, v), scale));
+            spv::Id half = builder.createCompositeExtract(
+                builder.createBuiltinCall(builder.makeVectorType(f32, 2), glslImport,
+                                          GLSLstd450UnpackHalf2x16, {v}),
+                f32, 0);
+            spv::Id single = builder.createUnaryOp(spv::OpBitcast, f32, v);
+            spv::Id converted = builder.createTriOp(
+                spv::OpSelect, f32, isUnorm, unorm,
+                builder.createTriOp(spv::OpSelect, f32, isHalf, half, single));
             spv::Id missing = builder.makeFloatConstant(c == 3 ? 1.0f : 0.0f);
             lanesOut.push_back(builder.createTriOp(spv::OpSelect, f32, present, converted, missing));
+          } else {
+            if (kind == PixelKind::Int) {
+              // Sign-extend BYTE (codes 0-2) and SHORT (3-5) channels.
+              spv::Id shift = builder.createTriOp(
+                  spv::OpSelect, uint,
+                  builder.createBinOp(spv::OpULessThan, bt, storage, uintConstant(3)),
+                  uintConstant(24),
+                  builder.createTriOp(
+                      spv::OpSelect, uint,
+                      builder.createBinOp(spv::OpULessThan, bt, storage, uintConstant(6)),
+                      uintConstant(16), uintConstant(0)));
+              v = builder.createBinOp(spv::OpShiftRightArithmetic, uint,
+                                      builder.createBinOp(spv::OpShiftLeftLogical, uint, v, shift),
+                                      shift);
+            }
+            lanesOut.push_back(builder.createTriOp(spv::OpSelect, uint, present, v,
+                                                   uintConstant(c == 3 ? 1 : 0)));
           }
-          spv::Id exact = builder.createCompositeConstruct(vec4, lanesOut);
-          texel = builder.createTriOp(spv::OpSelect, vec4, unorm, exact, texel);
         }
-        define(r.getResult(), texel);
+        define(r.getResult(), builder.createCompositeConstruct(regType(r.getType()), lanesOut));
         return success();
       })
       .Case([&](ImageWriteOp w) {

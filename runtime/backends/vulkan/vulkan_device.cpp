@@ -250,6 +250,8 @@ std::string missing_capabilities(const Features &f,
       need(c, f.int64, "shaderInt64");
     else if (c == "Float64")
       need(c, f.float64, "shaderFloat64");
+    else if (c == "Int64Atomics")
+      need(c, f.int64 && f.int64_atomics, "shaderInt64 and shaderBufferInt64Atomics");
   }
   return missing;
 }
@@ -615,6 +617,8 @@ VulkanTexture::~VulkanTexture() {
   for (VkImageView view : views)
     if (view)
       vkDestroyImageView(core->device, view, nullptr);
+  if (raw_view)
+    vkDestroyImageView(core->device, raw_view, nullptr);
   if (image)
     vkDestroyImage(core->device, image, nullptr);
   core->allocator->free(memory);
@@ -633,12 +637,14 @@ VkFormat texture_format(PixelStorage storage, unsigned kind) {
       {VK_FORMAT_UNDEFINED, VK_FORMAT_R32_SINT, VK_FORMAT_R32_UINT},
       {VK_FORMAT_UNDEFINED, VK_FORMAT_R32G32_SINT, VK_FORMAT_R32G32_UINT},
       {VK_FORMAT_UNDEFINED, VK_FORMAT_R32G32B32A32_SINT, VK_FORMAT_R32G32B32A32_UINT},
-      {VK_FORMAT_R16_SFLOAT, VK_FORMAT_UNDEFINED, VK_FORMAT_UNDEFINED},
-      {VK_FORMAT_R16G16_SFLOAT, VK_FORMAT_UNDEFINED, VK_FORMAT_UNDEFINED},
-      {VK_FORMAT_R16G16B16A16_SFLOAT, VK_FORMAT_UNDEFINED, VK_FORMAT_UNDEFINED},
-      {VK_FORMAT_R32_SFLOAT, VK_FORMAT_UNDEFINED, VK_FORMAT_UNDEFINED},
-      {VK_FORMAT_R32G32_SFLOAT, VK_FORMAT_UNDEFINED, VK_FORMAT_UNDEFINED},
-      {VK_FORMAT_R32G32B32A32_SFLOAT, VK_FORMAT_UNDEFINED, VK_FORMAT_UNDEFINED},
+      // HALF and FLOAT have a uint view only for the raw binding of float
+      // images (storage_matches keeps uint images off them).
+      {VK_FORMAT_R16_SFLOAT, VK_FORMAT_UNDEFINED, VK_FORMAT_R16_UINT},
+      {VK_FORMAT_R16G16_SFLOAT, VK_FORMAT_UNDEFINED, VK_FORMAT_R16G16_UINT},
+      {VK_FORMAT_R16G16B16A16_SFLOAT, VK_FORMAT_UNDEFINED, VK_FORMAT_R16G16B16A16_UINT},
+      {VK_FORMAT_R32_SFLOAT, VK_FORMAT_UNDEFINED, VK_FORMAT_R32_UINT},
+      {VK_FORMAT_R32G32_SFLOAT, VK_FORMAT_UNDEFINED, VK_FORMAT_R32G32_UINT},
+      {VK_FORMAT_R32G32B32A32_SFLOAT, VK_FORMAT_UNDEFINED, VK_FORMAT_R32G32B32A32_UINT},
   };
   size_t index = size_t(storage);
   if (index > size_t(S::FLOAT4) || kind > 2)
@@ -675,13 +681,15 @@ void VulkanEvent::wait_submitted(uint64_t value) {
 }
 
 DescriptorAllocator::DescriptorAllocator(VkDevice device, uint32_t sets,
-                                         uint32_t buffers, uint32_t images)
+                                         uint32_t buffers, uint32_t images, uint32_t sampled)
     : _device{device} {
   std::vector<VkDescriptorPoolSize> sizes;
   if (buffers)
     sizes.push_back({VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, buffers});
   if (images)
     sizes.push_back({VK_DESCRIPTOR_TYPE_STORAGE_IMAGE, images});
+  if (sampled)
+    sizes.push_back({VK_DESCRIPTOR_TYPE_SAMPLED_IMAGE, sampled});
   VkDescriptorPoolCreateInfo info{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
   info.maxSets = std::max(sets, 1u);
   info.poolSizeCount = uint32_t(sizes.size());
@@ -1010,7 +1018,7 @@ void VulkanStream::execute_list(Job &job) {
     while (last + 1 < layers && !downloads(last))
       ++last;
     bool has_downloads = false;
-    uint32_t sets = 0, buffers = 0, images = 0;
+    uint32_t sets = 0, buffers = 0, images = 0, sampled = 0;
     for (size_t l = first; l <= last; ++l)
       for (uint32_t index : schedule.layer(l)) {
         VulkanCommand &command = (*commands)[index];
@@ -1021,10 +1029,11 @@ void VulkanStream::execute_list(Job &job) {
         sets += command.descriptor_sets;
         buffers += command.descriptor_buffers;
         images += command.descriptor_images;
+        sampled += command.descriptor_sampled;
       }
     std::optional<DescriptorAllocator> descriptors;
     if (sets)
-      descriptors.emplace(_core->device, sets, buffers, images);
+      descriptors.emplace(_core->device, sets, buffers, images, sampled);
     VkCommandBufferAllocateInfo allocate{VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO};
     allocate.commandPool = _command_pool;
     allocate.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
@@ -1164,6 +1173,7 @@ VulkanDevice::VulkanDevice(std::shared_ptr<Instance> instance, const DeviceEntry
   on12.uniformAndStorageBuffer8BitAccess = has12.uniformAndStorageBuffer8BitAccess;
   on12.shaderInt8 = has12.shaderInt8;
   on12.shaderFloat16 = has12.shaderFloat16;
+  on12.shaderBufferInt64Atomics = has12.shaderBufferInt64Atomics;
   on12.scalarBlockLayout = VK_TRUE;
   on12.timelineSemaphore = VK_TRUE;
   on12.vulkanMemoryModel = has12.vulkanMemoryModel;
@@ -1173,6 +1183,7 @@ VulkanDevice::VulkanDevice(std::shared_ptr<Instance> instance, const DeviceEntry
   core.features.int64 = f.shaderInt64;
   core.features.float16 = has12.shaderFloat16;
   core.features.float64 = f.shaderFloat64;
+  core.features.int64_atomics = has12.shaderBufferInt64Atomics;
   core.features.storage8 = has12.storageBuffer8BitAccess;
   core.features.storage16 = has11.storageBuffer16BitAccess;
 
@@ -1364,7 +1375,7 @@ ResourceCreationInfo VulkanDevice::create_texture(PixelStorage storage, uint32_t
   info.samples = VK_SAMPLE_COUNT_1_BIT;
   info.tiling = VK_IMAGE_TILING_OPTIMAL;
   info.usage = VK_IMAGE_USAGE_TRANSFER_SRC_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT |
-               (any_storable ? VK_IMAGE_USAGE_STORAGE_BIT : 0);
+               VK_IMAGE_USAGE_SAMPLED_BIT | (any_storable ? VK_IMAGE_USAGE_STORAGE_BIT : 0);
   info.sharingMode = VK_SHARING_MODE_EXCLUSIVE;
   info.initialLayout = VK_IMAGE_LAYOUT_UNDEFINED;
   std::string description = std::string(what) + " of " + std::to_string(width) + " x " +
@@ -1391,6 +1402,19 @@ ResourceCreationInfo VulkanDevice::create_texture(PixelStorage storage, uint32_t
     view.format = texture->formats[kind];
     view.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
     check(vkCreateImageView(_core->device, &view, nullptr, &texture->views[kind]),
+          "vkCreateImageView", "creating " + description);
+  }
+  {
+    // What kernels read the raw texels through.
+    VkImageViewUsageCreateInfo usage{VK_STRUCTURE_TYPE_IMAGE_VIEW_USAGE_CREATE_INFO};
+    usage.usage = VK_IMAGE_USAGE_SAMPLED_BIT;
+    VkImageViewCreateInfo view{VK_STRUCTURE_TYPE_IMAGE_VIEW_CREATE_INFO};
+    view.pNext = &usage;
+    view.image = texture->image;
+    view.viewType = dimension == 2 ? VK_IMAGE_VIEW_TYPE_2D : VK_IMAGE_VIEW_TYPE_3D;
+    view.format = texture_format(storage, 2);
+    view.subresourceRange = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
+    check(vkCreateImageView(_core->device, &view, nullptr, &texture->raw_view),
           "vkCreateImageView", "creating " + description);
   }
   // Layout GENERAL for good, and zeroed like the other backends' textures.
@@ -1753,7 +1777,7 @@ VulkanCommand VulkanDevice::prepare_dispatch(ShaderDispatchCommand &command,
       std::memcpy(bytes.data() + offset, data, size);
   };
   std::vector<std::pair<uint32_t, VkBuffer>> buffers;
-  std::vector<std::pair<uint32_t, VkImageView>> images;
+  std::vector<std::pair<uint32_t, VkImageView>> images, sampled;
   std::vector<std::shared_ptr<void>> keep_alive{shader};
   for (size_t i = 0; i < arguments.size(); ++i) {
     const ShaderDispatchCommand::Argument &arg = arguments[i];
@@ -1819,10 +1843,12 @@ VulkanCommand VulkanDevice::prepare_dispatch(ShaderDispatchCommand &command,
       uint32_t desc[4] = {t->size[0], t->size[1], t->size[2], uint32_t(t->storage)};
       put(expected.offset, desc, sizeof(desc));
       images.push_back({expected.binding, view});
-      if (expected.raw_binding)
-        // A uint view where the storage is unorm; any view otherwise (the
-        // kernel does not read it then).
-        images.push_back({expected.raw_binding, t->views[2] ? t->views[2] : view});
+      if (expected.raw_binding) {
+        // Reads fetch the raw integers through the uint view.
+        if (!t->raw_view)
+          throw fail(i, "has a storage without a uint view on " + _core->name);
+        sampled.push_back({expected.raw_binding, t->raw_view});
+      }
       keep_alive.push_back(std::move(t));
       break;
     }
@@ -1864,16 +1890,19 @@ VulkanCommand VulkanDevice::prepare_dispatch(ShaderDispatchCommand &command,
   result.descriptor_sets = 1;
   result.descriptor_buffers = uint32_t(1 + buffers.size());
   result.descriptor_images = uint32_t(images.size());
+  result.descriptor_sampled = uint32_t(sampled.size());
   result.keep_alive = std::move(keep_alive);
   result.record = [shader = shader.get(), arena, offset, range = VkDeviceSize(bytes.size()),
-                   buffers = std::move(buffers), images = std::move(images), groups, max_groups,
+                   buffers = std::move(buffers), images = std::move(images),
+                   sampled = std::move(sampled), groups, max_groups,
                    push = std::array<uint32_t, 4>{size[0], size[1], size[2], 0},
                    what = result.what](VkCommandBuffer cb, DescriptorAllocator *descriptors) {
     VkDescriptorSet set = descriptors->allocate(shader->set_layout, what);
     std::vector<VkDescriptorBufferInfo> buffer_infos;
     std::vector<VkDescriptorImageInfo> image_infos;
     buffer_infos.reserve(buffers.size() + 1);
-    image_infos.reserve(images.size());
+    // Reserved: the writes point into it.
+    image_infos.reserve(images.size() + sampled.size());
     std::vector<VkWriteDescriptorSet> writes;
     auto write = [&](uint32_t binding, VkDescriptorType type) -> VkWriteDescriptorSet & {
       VkWriteDescriptorSet &w = writes.emplace_back();
@@ -1893,6 +1922,10 @@ VulkanCommand VulkanDevice::prepare_dispatch(ShaderDispatchCommand &command,
     for (auto [binding, view] : images) {
       image_infos.push_back({VK_NULL_HANDLE, view, VK_IMAGE_LAYOUT_GENERAL});
       write(binding, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE).pImageInfo = &image_infos.back();
+    }
+    for (auto [binding, view] : sampled) {
+      image_infos.push_back({VK_NULL_HANDLE, view, VK_IMAGE_LAYOUT_GENERAL});
+      write(binding, VK_DESCRIPTOR_TYPE_SAMPLED_IMAGE).pImageInfo = &image_infos.back();
     }
     vkUpdateDescriptorSets(shader->core->device, uint32_t(writes.size()), writes.data(), 0,
                            nullptr);
@@ -2034,9 +2067,9 @@ ResourceCreationInfo VulkanDevice::create_shader_from_spirv(const std::vector<ui
                         1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr});
     (buffer ? shader->buffer_bindings : shader->image_bindings)++;
     if (a.raw_binding) {
-      bindings.push_back({a.raw_binding, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE, 1,
+      bindings.push_back({a.raw_binding, VK_DESCRIPTOR_TYPE_SAMPLED_IMAGE, 1,
                           VK_SHADER_STAGE_COMPUTE_BIT, nullptr});
-      shader->image_bindings++;
+      shader->sampled_bindings++;
     }
   }
   VkDescriptorSetLayoutCreateInfo set_info{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};

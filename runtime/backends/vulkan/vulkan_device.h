@@ -83,7 +83,7 @@ struct DeviceEntry {
 
 /// The optional device features kernels may need (KernelInfo::capabilities).
 struct Features {
-  bool int8 = false, int16 = false, int64 = false;
+  bool int8 = false, int16 = false, int64 = false, int64_atomics = false;
   bool float16 = false, float64 = false;
   bool storage8 = false, storage16 = false;
 };
@@ -252,6 +252,9 @@ struct VulkanTexture {
   std::array<VkImageView, 3> views{};
   /// The format of each view, for messages.
   std::array<VkFormat, 3> formats{};
+  /// The storage's _UINT view as a sampled image: what kernels read the raw
+  /// texels through (SpirvCodegen.h, rawBinding).
+  VkImageView raw_view = VK_NULL_HANDLE;
   [[nodiscard]] size_t size_bytes() const noexcept;
   ~VulkanTexture();
 };
@@ -294,7 +297,7 @@ struct VulkanShader {
   VulkanKernelInfo info;
   /// How the kernel uses each argument (the IR's usage analysis).
   std::vector<ResourceUsage> usage;
-  uint32_t buffer_bindings = 0, image_bindings = 0;
+  uint32_t buffer_bindings = 0, image_bindings = 0, sampled_bindings = 0;
   VkShaderModule module = VK_NULL_HANDLE;
   VkDescriptorSetLayout set_layout = VK_NULL_HANDLE;
   VkPipelineLayout pipeline_layout = VK_NULL_HANDLE;
@@ -322,7 +325,8 @@ struct VulkanEvent {
 /// for them; the pool goes with the command buffer.
 class DescriptorAllocator {
 public:
-  DescriptorAllocator(VkDevice device, uint32_t sets, uint32_t buffers, uint32_t images);
+  DescriptorAllocator(VkDevice device, uint32_t sets, uint32_t buffers, uint32_t images,
+                      uint32_t sampled);
   ~DescriptorAllocator();
   DescriptorAllocator(const DescriptorAllocator &) = delete;
   DescriptorAllocator &operator=(const DescriptorAllocator &) = delete;
@@ -349,7 +353,8 @@ struct VulkanCommand {
   /// when no command of the segment needs one).
   std::function<void(VkCommandBuffer, DescriptorAllocator *descriptors)> record;
   /// Dispatches: the descriptors of its set.
-  uint32_t descriptor_sets = 0, descriptor_buffers = 0, descriptor_images = 0;
+  uint32_t descriptor_sets = 0, descriptor_buffers = 0, descriptor_images = 0,
+           descriptor_sampled = 0;
   std::vector<std::shared_ptr<void>> keep_alive;
 };
 

@@ -24,15 +24,17 @@
 //                    array of the element type with the element stride of
 //                    the kernel layout;
 //                    for each image/volume argument: a storage image
-//                    (2D or 3D, format Unknown, read and written with
-//                    OpImageRead/OpImageWrite: the device converts texels)
-//                    whose sampled type is float, int or uint as
+//                    (2D or 3D, format Unknown) that writes use
+//                    (OpImageWrite: the device converts texels), whose
+//                    sampled type is float, int or uint as
 //                    ArgumentInfo::pixelKind says; the backend binds a
 //                    VkImageView whose format has that numeric type (for
 //                    int/uint images of BYTE/SHORT/INT storage, the _SINT or
 //                    _UINT format of the storage) in VK_IMAGE_LAYOUT_GENERAL;
-//                    float images have a second binding (rawBinding) for a
-//                    _UINT view of unorm storage, which reads use
+//                    and at rawBinding a sampled image of the _UINT view of
+//                    the same texture, which reads fetch and convert
+//                    (reads of texels written earlier in the same dispatch
+//                    are not coherent with the writes)
 //
 // and a push constant block of one uvec4, (dispatch size x, y, z, 0). The
 // layouts need the scalarBlockLayout feature (Vulkan 1.2 core, lavapipe and
@@ -92,11 +94,11 @@ struct ArgumentInfo {
   /// Buffers, images and volumes: the descriptor binding of its storage
   /// buffer or storage image (set 0; binding 0 is the argument buffer).
   uint32_t binding = 0;
-  /// Float images and volumes: a second storage image binding, with
-  /// sampled type uint, that the backend binds to a _UINT view of unorm
-  /// (BYTE, SHORT) storage: the kernel reads the integers and converts them
-  /// itself, exactly (drivers' unorm-to-float conversions may be an ulp
-  /// off). For other storages it may bind any view: it is not read.
+  /// Images and volumes: the binding of a sampled image (sampled type uint)
+  /// that the backend binds to the _UINT view of the texture's storage
+  /// (R8G8B8A8_UINT for BYTE4, R32_UINT for FLOAT1, …): every read fetches
+  /// the raw integers there (OpImageFetch, which needs no format) and
+  /// converts them as the storage says, exactly.
   uint32_t rawBinding = 0;
 };
 
