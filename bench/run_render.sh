@@ -14,7 +14,7 @@ backends=("$@")
 if [[ ${#backends[@]} -eq 0 ]]; then
   backends=(cpu)
   for candidate in opencl vulkan; do
-    if "$build/bin/luisa-conformance" --backend=$candidate --gtest_filter=-* 2>/dev/null | grep -q "suite on backend '$candidate'"; then
+    if "$build/bin/luisa-conformance" --backend=$candidate --gtest_filter=-* 2>/dev/null | grep "suite on backend '$candidate'" >/dev/null; then
       backends+=($candidate)
     fi
   done
