@@ -20,6 +20,8 @@ packages=(
   libboost-context-dev
   # Tests and benchmarks.
   libgtest-dev libbenchmark-dev
+  # The independent references of the render tests: Cycles, Embree's path tracer.
+  blender embree-tools
 )
 
 missing=()

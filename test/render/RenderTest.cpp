@@ -16,6 +16,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstdlib>
+#include <unistd.h>
 #include <array>
 #include <cmath>
 #include <filesystem>
@@ -260,5 +262,64 @@ TEST(Render, ImagesRoundTripThroughExr) {
   EXPECT_THROW(save_png(dir / "missing" / "a.png", {4u, 3u}, pixels), std::runtime_error);
   EXPECT_THROW(save_exr(dir / "b.exr", {5u, 3u}, pixels), std::runtime_error);
   EXPECT_NEAR(srgb_encode(0.5f), 0.7354f, 1e-4f);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(Render, MatchesTheCyclesReference) {
+  // The same Cornell box rendered by Blender's Cycles (renderer/reference/
+  // cycles_cornell_box.py, CPU) at 4 times the samples is the independent
+  // reference: per pixel and channel a z-test of our mean against Cycles',
+  // with our per-sample variance for both renders (Cycles reports none).
+  if (std::system("command -v blender > /dev/null 2>&1") != 0)
+    GTEST_SKIP() << "SKIPPED: blender is not installed (Debian package blender; "
+                    "scripts/bootstrap.sh installs it)";
+  auto dir = std::filesystem::temp_directory_path() /
+             ("luisa-cycles-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  constexpr uint32_t size = 48, spp = 1024, reference_spp = 4096;
+  std::string command = "blender -b --factory-startup -noaudio -P '" +
+                        std::string(LUISA_CYCLES_SCRIPT) + "' -- --output '" +
+                        (dir / "cycles.exr").string() + "' --resolution " +
+                        std::to_string(size) + " --spp " + std::to_string(reference_spp) +
+                        " --max-depth 8 > '" + (dir / "blender.log").string() + "' 2>&1";
+  ASSERT_EQ(std::system(command.c_str()), 0) << "blender failed; see " << dir / "blender.log";
+  uint2 reference_size;
+  std::vector<float4> reference = load_exr(dir / "cycles.exr", reference_size);
+  ASSERT_EQ(reference_size.x, size);
+  ASSERT_EQ(reference_size.y, size);
+
+  RenderOptions options;
+  options.resolution = {size, size};
+  options.spp = spp;
+  options.max_depth = 8;
+  Stream stream = cpu().create_stream();
+  RenderResult ours = PathTracer{cpu(), cornell_box(), options}.render(stream);
+  EXPECT_EQ(ours.nonfinite_samples, 0u);
+
+  int outliers = 0, tested = 0;
+  double z_sum = 0.0;
+  std::array<double, 3> ours_total{}, reference_total{};
+  for (size_t i = 0; i < ours.mean.size(); ++i)
+    for (int c = 0; c < 3; ++c) {
+      ours_total[c] += ours.mean[i][c];
+      reference_total[c] += reference[i][c];
+      double variance = ours.variance[i][c] * (1.0 / spp + 1.0 / reference_spp);
+      if (variance <= 0.0)
+        continue;
+      double z = (ours.mean[i][c] - reference[i][c]) / std::sqrt(variance);
+      ++tested;
+      z_sum += z;
+      outliers += std::abs(z) > 5.0;
+    }
+  double aggregate = z_sum / std::sqrt(double(tested));
+  std::printf("[ measured ] luisa vs cycles: %d pixel channels, %d with |z| > 5, aggregate z "
+              "%.2f, mean ratio %.4f %.4f %.4f\n",
+              tested, outliers, aggregate, ours_total[0] / reference_total[0],
+              ours_total[1] / reference_total[1], ours_total[2] / reference_total[2]);
+  EXPECT_GT(tested, int(size * size * 3 * 9 / 10));
+  EXPECT_LE(outliers, 2);
+  EXPECT_LT(std::abs(aggregate), 4.5);
+  for (int c = 0; c < 3; ++c)
+    EXPECT_NEAR(ours_total[c] / reference_total[c], 1.0, 0.01) << "channel " << c;
   std::filesystem::remove_all(dir);
 }
