@@ -95,7 +95,7 @@ private:
   std::optional<std::string> _old;
 };
 
-opencl::OclDevice &backend() {
+opencl::OclDevice &ocl_backend() {
   return *dynamic_cast<opencl::OclDevice *>(DEVICE.impl());
 }
 
@@ -453,13 +453,13 @@ TEST(OpenCL, ProgramsAreCached) {
     b.write(dispatch_id().x, b.read(dispatch_id().x) * k + 1.f);
   };
   auto first = DEVICE.compile(kernel);
-  size_t built = backend().programs_built();
+  size_t built = ocl_backend().programs_built();
   auto second = DEVICE.compile(kernel);
-  EXPECT_EQ(backend().programs_built(), built);
+  EXPECT_EQ(ocl_backend().programs_built(), built);
   ShaderOption fast;
   fast.fast_math = true;
   auto third = DEVICE.compile(kernel, fast);
-  EXPECT_EQ(backend().programs_built(), built + 1);
+  EXPECT_EQ(ocl_backend().programs_built(), built + 1);
   // Both shaders of one program work (each has its own cl_kernel).
   Stream stream = DEVICE.create_stream();
   Buffer<float> b = DEVICE.create_buffer<float>(4);
@@ -600,13 +600,13 @@ TEST(OpenCL, BuildFailuresNameTheKernelAndQuoteTheSource) {
                        "  int fine = 1;\n"
                        "  a[0] = not_declared + fine;\n"
                        "}\n";
-  expect_error([&] { (void)backend().build_program(source, "-cl-std=CL1.2", "@k_7 (defined at x.cpp:3)"); },
+  expect_error([&] { (void)ocl_backend().build_program(source, "-cl-std=CL1.2", "@k_7 (defined at x.cpp:3)"); },
                {"cannot compile kernel @k_7 (defined at x.cpp:3) for opencl",
                 "clBuildProgram failed with CL_BUILD_PROGRAM_FAILURE",
                 "not_declared", "build log:",
                 "generated line 3:   a[0] = not_declared + fine;"});
   // Bad options are named too.
-  expect_error([&] { (void)backend().build_program("__kernel void k() {}\n", "-cl-no-such-option", "@k_8"); },
+  expect_error([&] { (void)ocl_backend().build_program("__kernel void k() {}\n", "-cl-no-such-option", "@k_8"); },
                {"cannot compile kernel @k_8 for opencl", "CL_INVALID_"});
 }
 

@@ -98,7 +98,7 @@ private:
   std::optional<std::string> _old;
 };
 
-vulkan::VulkanDevice &backend(Device &device = DEVICE) {
+vulkan::VulkanDevice &vk_backend(Device &device = DEVICE) {
   return *dynamic_cast<vulkan::VulkanDevice *>(device.impl());
 }
 
@@ -165,9 +165,9 @@ TEST(Vulkan, DeviceSelectionByContextOptionAndEnvironment) {
   {
     ScopedEnv env{"LUISA_VULKAN_DEVICE", "no such device anywhere"};
     Context context;
-    context.set_option("vulkan.device", backend().device_name());
+    context.set_option("vulkan.device", vk_backend().device_name());
     Device device = context.create_device("vulkan");
-    EXPECT_EQ(backend(device).device_name(), backend().device_name());
+    EXPECT_EQ(vk_backend(device).device_name(), vk_backend().device_name());
     context.set_option("vulkan.device", "quantum");
     expect_error([&] { (void)context.create_device("vulkan"); },
                  {"the Context option vulkan.device='quantum' matches no Vulkan device",
@@ -247,7 +247,7 @@ TEST(Vulkan, KernelsNeedingWhatTheDeviceLacksAreRefused) {
                {"cannot run kernel @", "it needs Float64 (shaderFloat64), which the device "
                                        "does not support"});
   // The device itself has it (lavapipe does).
-  if (DEVICE.impl() && backend().core().features.float64) {
+  if (DEVICE.impl() && vk_backend().core().features.float64) {
     auto shader = DEVICE.compile(kernel);
     Stream stream = DEVICE.create_stream();
     Buffer<double> b = DEVICE.create_buffer<double>(4);
@@ -685,7 +685,7 @@ TEST(Vulkan, InvalidShaderModulesAreErrors) {
   vulkan::VulkanKernelInfo info;
   info.name = "main";
   info.block_size = {1u << 20, 1, 1};
-  expect_error([&] { (void)backend().create_shader_from_spirv({0x07230203u}, info, "@huge", {}, ""); },
+  expect_error([&] { (void)vk_backend().create_shader_from_spirv({0x07230203u}, info, "@huge", {}, ""); },
                {"cannot run kernel @huge on ", "threads exceeds the"});
 }
 
@@ -812,7 +812,7 @@ TEST(Vulkan, PipelinesAreKeptInTheShaderCache) {
     Device device = context.create_device("vulkan");
     run(device);
     EXPECT_EQ(statistic(device, "shader_cache.loaded"), 0u);
-    EXPECT_EQ(backend(device).disk_cache().directory(), dir / "vulkan");
+    EXPECT_EQ(vk_backend(device).disk_cache().directory(), dir / "vulkan");
     // A second compile on the same device does not count as a load.
     run(device);
     EXPECT_EQ(statistic(device, "shader_cache.loaded"), 0u);

@@ -69,15 +69,8 @@ CpuDevice::CpuDevice()
 CpuDevice::~CpuDevice() noexcept {
   // Streams first: their workers may still run kernels of the shaders; then
   // the shaders release their code from the JIT.
-  std::unordered_map<uint64_t, std::shared_ptr<CpuStream>> streams;
-  std::unordered_map<uint64_t, std::shared_ptr<CpuShader>> shaders;
-  {
-    std::unique_lock lock{_mutex};
-    streams.swap(_streams);
-    shaders.swap(_shaders);
-  }
-  streams.clear();
-  shaders.clear();
+  _streams.clear();
+  _shaders.clear();
 }
 
 CpuShader::~CpuShader() {
@@ -86,7 +79,7 @@ CpuShader::~CpuShader() {
 }
 
 std::vector<ResourceUsage> CpuDevice::shader_argument_usage(uint64_t handle) const {
-  std::shared_ptr<CpuShader> shader = lookup(_shaders, handle);
+  std::shared_ptr<CpuShader> shader = _shaders.find(handle);
   return shader ? shader->usage : std::vector<ResourceUsage>{};
 }
 
@@ -201,8 +194,7 @@ ResourceCreationInfo CpuDevice::create_shader(const ShaderModule &module,
 
   uint64_t handle = next_handle();
   {
-    std::unique_lock table_lock{_mutex};
-    _shaders.emplace(handle, shader);
+    _shaders.insert(handle, shader);
   }
   return {handle, nullptr};
 }

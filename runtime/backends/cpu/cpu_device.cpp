@@ -157,14 +157,6 @@ void CpuStream::run() {
 // Device
 //===----------------------------------------------------------------------===//
 
-template <typename T>
-std::shared_ptr<T> CpuDevice::lookup(const Table<T> &table,
-                                     uint64_t handle) const {
-  std::shared_lock lock{_mutex};
-  auto it = table.find(handle);
-  return it == table.end() ? nullptr : it->second;
-}
-
 BufferCreationInfo CpuDevice::create_buffer(size_t element_stride,
                                             size_t element_count) {
   if (element_stride != 0 && element_count > SIZE_MAX / element_stride)
@@ -178,14 +170,12 @@ BufferCreationInfo CpuDevice::create_buffer(size_t element_stride,
   uint64_t handle = next_handle();
   BufferCreationInfo info{handle, buffer->data, element_stride,
                           buffer->size_bytes};
-  std::unique_lock lock{_mutex};
-  _buffers.emplace(handle, std::move(buffer));
+  _buffers.insert(handle, std::move(buffer));
   return info;
 }
 
 void CpuDevice::destroy_buffer(uint64_t handle) noexcept {
-  std::unique_lock lock{_mutex};
-  _buffers.erase(handle);
+  _buffers.take(handle);
 }
 
 ResourceCreationInfo CpuDevice::create_texture(PixelStorage storage,
@@ -205,41 +195,29 @@ ResourceCreationInfo CpuDevice::create_texture(PixelStorage storage,
   texture->data = allocate_zeroed(texture->size_bytes());
   uint64_t handle = next_handle();
   ResourceCreationInfo info{handle, texture->data};
-  std::unique_lock lock{_mutex};
-  _textures.emplace(handle, std::move(texture));
+  _textures.insert(handle, std::move(texture));
   return info;
 }
 
 void CpuDevice::destroy_texture(uint64_t handle) noexcept {
-  std::unique_lock lock{_mutex};
-  _textures.erase(handle);
+  _textures.take(handle);
 }
 
 ResourceCreationInfo CpuDevice::create_stream(const StreamOption &option) {
   auto stream = std::make_shared<CpuStream>(option);
   uint64_t handle = next_handle();
-  std::unique_lock lock{_mutex};
-  _streams.emplace(handle, std::move(stream));
+  _streams.insert(handle, std::move(stream));
   return {handle, nullptr};
 }
 
 void CpuDevice::destroy_stream(uint64_t handle) noexcept {
-  std::shared_ptr<CpuStream> stream;
-  {
-    std::unique_lock lock{_mutex};
-    auto it = _streams.find(handle);
-    if (it == _streams.end())
-      return;
-    stream = std::move(it->second);
-    _streams.erase(it);
-  }
-  // Joined here, outside the lock: the worker may still finish its queue.
-  stream.reset();
+  // Joined here, outside the table's lock: the worker may still finish its
+  // queue.
+  _streams.take(handle).reset();
 }
 
 void CpuDevice::destroy_shader(uint64_t handle) noexcept {
-  std::unique_lock lock{_mutex};
-  _shaders.erase(handle);
+  _shaders.take(handle);
 }
 
 namespace {
@@ -265,7 +243,7 @@ void run_concurrently(std::vector<std::function<void()>> &jobs) {
 } // namespace
 
 void CpuDevice::dispatch(uint64_t stream_handle, CommandList &&list) {
-  std::shared_ptr<CpuStream> stream = lookup(_streams, stream_handle);
+  std::shared_ptr<CpuStream> stream = _streams.find(stream_handle);
   if (!stream)
     throw RuntimeError("dispatch to a stream that was destroyed");
   std::vector<std::function<void()>> commands;
@@ -316,20 +294,18 @@ void CpuEvent::wait(uint64_t target) {
 
 ResourceCreationInfo CpuDevice::create_event() {
   uint64_t handle = next_handle();
-  std::unique_lock lock{_mutex};
-  _events.emplace(handle, std::make_shared<CpuEvent>());
+  _events.insert(handle, std::make_shared<CpuEvent>());
   return {handle, nullptr};
 }
 
 void CpuDevice::destroy_event(uint64_t handle) noexcept {
-  std::unique_lock lock{_mutex};
-  _events.erase(handle);
+  _events.take(handle);
 }
 
 void CpuDevice::signal_event(uint64_t event_handle, uint64_t stream_handle,
                              uint64_t value) {
-  std::shared_ptr<CpuStream> stream = lookup(_streams, stream_handle);
-  std::shared_ptr<CpuEvent> event = lookup(_events, event_handle);
+  std::shared_ptr<CpuStream> stream = _streams.find(stream_handle);
+  std::shared_ptr<CpuEvent> event = _events.find(event_handle);
   if (!stream || !event)
     throw RuntimeError(std::string("signalling ") +
                        (event ? "on a stream" : "an event") + " that was destroyed");
@@ -338,8 +314,8 @@ void CpuDevice::signal_event(uint64_t event_handle, uint64_t stream_handle,
 
 void CpuDevice::wait_event(uint64_t event_handle, uint64_t stream_handle,
                            uint64_t value) {
-  std::shared_ptr<CpuStream> stream = lookup(_streams, stream_handle);
-  std::shared_ptr<CpuEvent> event = lookup(_events, event_handle);
+  std::shared_ptr<CpuStream> stream = _streams.find(stream_handle);
+  std::shared_ptr<CpuEvent> event = _events.find(event_handle);
   if (!stream || !event)
     throw RuntimeError(std::string("waiting for ") +
                        (event ? "an event on a stream" : "an event") +
@@ -349,14 +325,14 @@ void CpuDevice::wait_event(uint64_t event_handle, uint64_t stream_handle,
 }
 
 void CpuDevice::synchronize_event(uint64_t event_handle, uint64_t value) {
-  std::shared_ptr<CpuEvent> event = lookup(_events, event_handle);
+  std::shared_ptr<CpuEvent> event = _events.find(event_handle);
   if (!event)
     throw RuntimeError("synchronizing an event that was destroyed");
   event->wait(value);
 }
 
 bool CpuDevice::is_event_completed(uint64_t event_handle, uint64_t value) {
-  std::shared_ptr<CpuEvent> event = lookup(_events, event_handle);
+  std::shared_ptr<CpuEvent> event = _events.find(event_handle);
   if (!event)
     throw RuntimeError("querying an event that was destroyed");
   std::lock_guard lock{event->mutex};
@@ -364,7 +340,7 @@ bool CpuDevice::is_event_completed(uint64_t event_handle, uint64_t value) {
 }
 
 void CpuDevice::synchronize_stream(uint64_t stream_handle) {
-  std::shared_ptr<CpuStream> stream = lookup(_streams, stream_handle);
+  std::shared_ptr<CpuStream> stream = _streams.find(stream_handle);
   if (!stream)
     throw RuntimeError("synchronizing a stream that was destroyed");
   stream->synchronize();
@@ -372,7 +348,7 @@ void CpuDevice::synchronize_stream(uint64_t stream_handle) {
 
 std::function<void()> CpuDevice::prepare(Command &command) {
   auto buffer_or_throw = [&](uint64_t handle, const char *what) {
-    std::shared_ptr<CpuBuffer> buffer = lookup(_buffers, handle);
+    std::shared_ptr<CpuBuffer> buffer = _buffers.find(handle);
     if (!buffer)
       throw RuntimeError(std::string(what) +
                          ": the buffer was destroyed or never created");
@@ -393,7 +369,7 @@ std::function<void()> CpuDevice::prepare(Command &command) {
                          std::to_string(texture.size_bytes()));
   };
   auto texture_or_throw = [&](uint64_t handle, const char *what) {
-    std::shared_ptr<CpuTexture> texture = lookup(_textures, handle);
+    std::shared_ptr<CpuTexture> texture = _textures.find(handle);
     if (!texture)
       throw RuntimeError(std::string(what) +
                          ": the image was destroyed or never created");
@@ -486,7 +462,7 @@ bool storage_matches(PixelStorage storage, unsigned pixel_kind) {
 
 std::function<void()>
 CpuDevice::prepare_dispatch(ShaderDispatchCommand &command) {
-  std::shared_ptr<CpuShader> shader = lookup(_shaders, command.shader());
+  std::shared_ptr<CpuShader> shader = _shaders.find(command.shader());
   if (!shader)
     throw RuntimeError("kernel @" + command.kernel_name() +
                        ": the shader was destroyed");
@@ -524,7 +500,7 @@ CpuDevice::prepare_dispatch(ShaderDispatchCommand &command) {
     case ArgumentInfo::Kind::Buffer: {
       if (arg.tag != ShaderDispatchCommand::Argument::Tag::BUFFER)
         throw fail(i, "must be a buffer");
-      std::shared_ptr<CpuBuffer> b = lookup(_buffers, arg.handle);
+      std::shared_ptr<CpuBuffer> b = _buffers.find(arg.handle);
       if (!b)
         throw fail(i, "is a buffer that was destroyed");
       if (arg.stride != expected.elementStride)
@@ -544,7 +520,7 @@ CpuDevice::prepare_dispatch(ShaderDispatchCommand &command) {
     case ArgumentInfo::Kind::Volume: {
       if (arg.tag != ShaderDispatchCommand::Argument::Tag::TEXTURE)
         throw fail(i, std::string("must be ") + kind_name(expected.kind));
-      std::shared_ptr<CpuTexture> t = lookup(_textures, arg.handle);
+      std::shared_ptr<CpuTexture> t = _textures.find(arg.handle);
       if (!t)
         throw fail(i, "is an image that was destroyed");
       uint32_t dimension = expected.kind == ArgumentInfo::Kind::Image ? 2 : 3;

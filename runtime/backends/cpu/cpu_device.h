@@ -17,6 +17,7 @@
 #include "luisa/codegen/cpu/CpuCodegen.h"
 #include "luisa/runtime/rhi/device_interface.h"
 #include "luisa/runtime/shader_cache.h"
+#include "../common/resource_table.h"
 
 #include <atomic>
 #include <condition_variable>
@@ -161,11 +162,6 @@ public:
   }
 
 private:
-  template <typename T>
-  using Table = std::unordered_map<uint64_t, std::shared_ptr<T>>;
-
-  template <typename T>
-  std::shared_ptr<T> lookup(const Table<T> &table, uint64_t handle) const;
   std::function<void()> prepare(Command &command);
   std::function<void()> prepare_dispatch(ShaderDispatchCommand &command);
 
@@ -185,12 +181,11 @@ private:
   std::unique_ptr<ShaderCache> _disk_cache;
   std::atomic<uint64_t> _objects_loaded{0};
 
-  mutable std::shared_mutex _mutex;
-  Table<CpuBuffer> _buffers;
-  Table<CpuTexture> _textures;
-  Table<CpuStream> _streams;
-  Table<CpuShader> _shaders;
-  Table<CpuEvent> _events;
+  backend::ResourceTable<CpuBuffer> _buffers;
+  backend::ResourceTable<CpuTexture> _textures;
+  backend::ResourceTable<CpuStream> _streams;
+  backend::ResourceTable<CpuShader> _shaders;
+  backend::ResourceTable<CpuEvent> _events;
 };
 
 /// Runs the blocks [begin, end) of a kernel with barriers.

@@ -330,8 +330,7 @@ ResourceCreationInfo OclDevice::create_shader(const ShaderModule &module,
 
   uint64_t handle = next_handle();
   {
-    std::unique_lock lock{_mutex};
-    _shaders.emplace(handle, shader);
+    _shaders.insert(handle, shader);
   }
   return {handle, nullptr};
 }

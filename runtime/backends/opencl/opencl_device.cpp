@@ -563,21 +563,11 @@ OclDevice::OclDevice(const DeviceEntry &entry)
 
 OclDevice::~OclDevice() noexcept {
   // Streams first (they drain their queues), then what they may have used.
-  Table<OclStream> streams;
-  Table<OclShader> shaders;
-  Table<OclBuffer> buffers;
-  Table<OclTexture> textures;
-  {
-    std::unique_lock lock{_mutex};
-    streams.swap(_streams);
-    shaders.swap(_shaders);
-    buffers.swap(_buffers);
-    textures.swap(_textures);
-  }
-  streams.clear();
-  shaders.clear();
-  buffers.clear();
-  textures.clear();
+  _streams.clear();
+  _shaders.clear();
+  _buffers.clear();
+  _textures.clear();
+  _events.clear();
   if (_error_records)
     _error_records->clear();
   for (auto &[key, program] : _program_cache)
@@ -587,14 +577,6 @@ OclDevice::~OclDevice() noexcept {
     clReleaseCommandQueue(_fill_queue);
   if (_context)
     clReleaseContext(_context);
-}
-
-template <typename T>
-std::shared_ptr<T> OclDevice::lookup(const Table<T> &table,
-                                     uint64_t handle) const {
-  std::shared_lock lock{_mutex};
-  auto it = table.find(handle);
-  return it == table.end() ? nullptr : it->second;
 }
 
 cl_mem OclDevice::allocate(size_t bytes, const char *what) {
@@ -635,20 +617,13 @@ BufferCreationInfo OclDevice::create_buffer(size_t element_stride,
   uint64_t handle = next_handle();
   BufferCreationInfo info{handle, buffer->memory, element_stride,
                           buffer->size_bytes};
-  std::unique_lock lock{_mutex};
-  _buffers.emplace(handle, std::move(buffer));
+  _buffers.insert(handle, std::move(buffer));
   return info;
 }
 
 void OclDevice::destroy_buffer(uint64_t handle) noexcept {
-  std::shared_ptr<OclBuffer> buffer;
-  std::unique_lock lock{_mutex};
-  auto it = _buffers.find(handle);
-  if (it == _buffers.end())
-    return;
-  buffer = std::move(it->second);
-  _buffers.erase(it);
-  lock.unlock();
+  // Released here, outside the table's lock (a stream drains its queue).
+  _buffers.take(handle);
 }
 
 ResourceCreationInfo OclDevice::create_texture(PixelStorage storage,
@@ -669,62 +644,39 @@ ResourceCreationInfo OclDevice::create_texture(PixelStorage storage,
       allocate(texture->size_bytes(), dimension == 2 ? "an image" : "a volume");
   uint64_t handle = next_handle();
   ResourceCreationInfo info{handle, texture->memory};
-  std::unique_lock lock{_mutex};
-  _textures.emplace(handle, std::move(texture));
+  _textures.insert(handle, std::move(texture));
   return info;
 }
 
 void OclDevice::destroy_texture(uint64_t handle) noexcept {
-  std::shared_ptr<OclTexture> texture;
-  std::unique_lock lock{_mutex};
-  auto it = _textures.find(handle);
-  if (it == _textures.end())
-    return;
-  texture = std::move(it->second);
-  _textures.erase(it);
-  lock.unlock();
+  // Released here, outside the table's lock (a stream drains its queue).
+  _textures.take(handle);
 }
 
 ResourceCreationInfo OclDevice::create_stream(const StreamOption &option) {
   auto stream = std::make_shared<OclStream>(_context, _device, option);
   uint64_t handle = next_handle();
-  std::unique_lock lock{_mutex};
-  _streams.emplace(handle, std::move(stream));
+  _streams.insert(handle, std::move(stream));
   return {handle, nullptr};
 }
 
 void OclDevice::destroy_stream(uint64_t handle) noexcept {
-  std::shared_ptr<OclStream> stream;
-  {
-    std::unique_lock lock{_mutex};
-    auto it = _streams.find(handle);
-    if (it == _streams.end())
-      return;
-    stream = std::move(it->second);
-    _streams.erase(it);
-  }
-  // Drained and joined here, outside the lock.
-  stream.reset();
+  // Released here, outside the table's lock (a stream drains its queue).
+  _streams.take(handle);
 }
 
 void OclDevice::destroy_shader(uint64_t handle) noexcept {
-  std::shared_ptr<OclShader> shader;
-  std::unique_lock lock{_mutex};
-  auto it = _shaders.find(handle);
-  if (it == _shaders.end())
-    return;
-  shader = std::move(it->second);
-  _shaders.erase(it);
-  lock.unlock();
+  // Released here, outside the table's lock (a stream drains its queue).
+  _shaders.take(handle);
 }
 
 std::vector<ResourceUsage> OclDevice::shader_argument_usage(uint64_t handle) const {
-  std::shared_ptr<OclShader> shader = lookup(_shaders, handle);
+  std::shared_ptr<OclShader> shader = _shaders.find(handle);
   return shader ? shader->usage : std::vector<ResourceUsage>{};
 }
 
 void OclDevice::dispatch(uint64_t stream_handle, CommandList &&list) {
-  std::shared_ptr<OclStream> stream = lookup(_streams, stream_handle);
+  std::shared_ptr<OclStream> stream = _streams.find(stream_handle);
   if (!stream)
     throw RuntimeError("dispatch to a stream that was destroyed");
   // Every command is validated before anything of the list is enqueued.
@@ -769,20 +721,18 @@ OclEvent::~OclEvent() {
 
 ResourceCreationInfo OclDevice::create_event() {
   uint64_t handle = next_handle();
-  std::unique_lock lock{_mutex};
-  _events.emplace(handle, std::make_shared<OclEvent>());
+  _events.insert(handle, std::make_shared<OclEvent>());
   return {handle, nullptr};
 }
 
 void OclDevice::destroy_event(uint64_t handle) noexcept {
-  std::unique_lock lock{_mutex};
-  _events.erase(handle);
+  _events.take(handle);
 }
 
 void OclDevice::signal_event(uint64_t event_handle, uint64_t stream_handle,
                              uint64_t value) {
-  std::shared_ptr<OclStream> stream = lookup(_streams, stream_handle);
-  std::shared_ptr<OclEvent> event = lookup(_events, event_handle);
+  std::shared_ptr<OclStream> stream = _streams.find(stream_handle);
+  std::shared_ptr<OclEvent> event = _events.find(event_handle);
   if (!stream || !event)
     throw RuntimeError(std::string("signalling ") +
                        (event ? "on a stream" : "an event") + " that was destroyed");
@@ -797,8 +747,8 @@ void OclDevice::signal_event(uint64_t event_handle, uint64_t stream_handle,
 
 void OclDevice::wait_event(uint64_t event_handle, uint64_t stream_handle,
                            uint64_t value) {
-  std::shared_ptr<OclStream> stream = lookup(_streams, stream_handle);
-  std::shared_ptr<OclEvent> event = lookup(_events, event_handle);
+  std::shared_ptr<OclStream> stream = _streams.find(stream_handle);
+  std::shared_ptr<OclEvent> event = _events.find(event_handle);
   if (!stream || !event)
     throw RuntimeError(std::string("waiting for ") +
                        (event ? "an event on a stream" : "an event") +
@@ -815,7 +765,7 @@ void OclDevice::wait_event(uint64_t event_handle, uint64_t stream_handle,
 }
 
 void OclDevice::synchronize_event(uint64_t event_handle, uint64_t value) {
-  std::shared_ptr<OclEvent> event = lookup(_events, event_handle);
+  std::shared_ptr<OclEvent> event = _events.find(event_handle);
   if (!event)
     throw RuntimeError("synchronizing an event that was destroyed");
   cl_event marker = nullptr;
@@ -838,7 +788,7 @@ void OclDevice::synchronize_event(uint64_t event_handle, uint64_t value) {
 }
 
 bool OclDevice::is_event_completed(uint64_t event_handle, uint64_t value) {
-  std::shared_ptr<OclEvent> event = lookup(_events, event_handle);
+  std::shared_ptr<OclEvent> event = _events.find(event_handle);
   if (!event)
     throw RuntimeError("querying an event that was destroyed");
   std::lock_guard lock{event->mutex};
@@ -847,7 +797,7 @@ bool OclDevice::is_event_completed(uint64_t event_handle, uint64_t value) {
 }
 
 void OclDevice::synchronize_stream(uint64_t stream_handle) {
-  std::shared_ptr<OclStream> stream = lookup(_streams, stream_handle);
+  std::shared_ptr<OclStream> stream = _streams.find(stream_handle);
   if (!stream)
     throw RuntimeError("synchronizing a stream that was destroyed");
   stream->synchronize();
@@ -868,7 +818,7 @@ cl_event enqueue_marker(cl_command_queue queue, WaitList wait,
 
 OclStream::Enqueue OclDevice::prepare(Command &command) {
   auto buffer_or_throw = [&](uint64_t handle, const char *what) {
-    std::shared_ptr<OclBuffer> buffer = lookup(_buffers, handle);
+    std::shared_ptr<OclBuffer> buffer = _buffers.find(handle);
     if (!buffer)
       throw RuntimeError(std::string(what) +
                          ": the buffer was destroyed or never created");
@@ -889,7 +839,7 @@ OclStream::Enqueue OclDevice::prepare(Command &command) {
                          std::to_string(texture.size_bytes()));
   };
   auto texture_or_throw = [&](uint64_t handle, const char *what) {
-    std::shared_ptr<OclTexture> texture = lookup(_textures, handle);
+    std::shared_ptr<OclTexture> texture = _textures.find(handle);
     if (!texture)
       throw RuntimeError(std::string(what) +
                          ": the image was destroyed or never created");
@@ -1103,7 +1053,7 @@ std::string describe_record(const OclShader &shader,
 } // namespace
 
 OclStream::Enqueue OclDevice::prepare_dispatch(ShaderDispatchCommand &command) {
-  std::shared_ptr<OclShader> shader = lookup(_shaders, command.shader());
+  std::shared_ptr<OclShader> shader = _shaders.find(command.shader());
   if (!shader)
     throw RuntimeError("kernel @" + command.kernel_name() +
                        ": the shader was destroyed");
@@ -1144,7 +1094,7 @@ OclStream::Enqueue OclDevice::prepare_dispatch(ShaderDispatchCommand &command) {
     case OclArgument::Kind::Buffer: {
       if (arg.tag != ShaderDispatchCommand::Argument::Tag::BUFFER)
         throw fail(i, "must be a buffer");
-      std::shared_ptr<OclBuffer> b = lookup(_buffers, arg.handle);
+      std::shared_ptr<OclBuffer> b = _buffers.find(arg.handle);
       if (!b)
         throw fail(i, "is a buffer that was destroyed");
       if (arg.stride != expected.element_stride)
@@ -1172,7 +1122,7 @@ OclStream::Enqueue OclDevice::prepare_dispatch(ShaderDispatchCommand &command) {
     case OclArgument::Kind::Volume: {
       if (arg.tag != ShaderDispatchCommand::Argument::Tag::TEXTURE)
         throw fail(i, std::string("must be ") + kind_name(expected.kind));
-      std::shared_ptr<OclTexture> t = lookup(_textures, arg.handle);
+      std::shared_ptr<OclTexture> t = _textures.find(arg.handle);
       if (!t)
         throw fail(i, "is an image that was destroyed");
       uint32_t dimension = expected.kind == OclArgument::Kind::Image ? 2 : 3;

@@ -24,6 +24,7 @@
 
 #include "luisa/runtime/rhi/device_interface.h"
 #include "luisa/runtime/shader_cache.h"
+#include "../common/resource_table.h"
 
 #include <array>
 #include <atomic>
@@ -309,11 +310,6 @@ public:
   }
 
 private:
-  template <typename T>
-  using Table = std::unordered_map<uint64_t, std::shared_ptr<T>>;
-
-  template <typename T>
-  std::shared_ptr<T> lookup(const Table<T> &table, uint64_t handle) const;
   OclStream::Enqueue prepare(Command &command);
   OclStream::Enqueue prepare_dispatch(ShaderDispatchCommand &command);
   /// A zero-filled cl_mem of `bytes` bytes (at least 1).
@@ -349,12 +345,11 @@ private:
 
   std::shared_ptr<ErrorRecordPool> _error_records;
 
-  mutable std::shared_mutex _mutex;
-  Table<OclBuffer> _buffers;
-  Table<OclTexture> _textures;
-  Table<OclStream> _streams;
-  Table<OclShader> _shaders;
-  Table<OclEvent> _events;
+  backend::ResourceTable<OclBuffer> _buffers;
+  backend::ResourceTable<OclTexture> _textures;
+  backend::ResourceTable<OclStream> _streams;
+  backend::ResourceTable<OclShader> _shaders;
+  backend::ResourceTable<OclEvent> _events;
 };
 
 } // namespace luisa::compute::opencl

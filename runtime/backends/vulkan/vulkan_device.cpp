@@ -1252,27 +1252,11 @@ void VulkanDevice::disable_features(const std::string &list) {
 VulkanDevice::~VulkanDevice() noexcept {
   // Streams first (they drain), then what they may have used; the Core goes
   // with the last resource that holds it.
-  Table<VulkanStream> streams;
-  Table<VulkanShader> shaders;
-  Table<VulkanBuffer> buffers;
-  Table<VulkanTexture> textures;
-  Table<VulkanEvent> events;
-  {
-    std::unique_lock lock{_mutex};
-    streams.swap(_streams);
-    shaders.swap(_shaders);
-    buffers.swap(_buffers);
-    textures.swap(_textures);
-    events.swap(_events);
-  }
-  streams.clear();
-}
-
-template <typename T>
-std::shared_ptr<T> VulkanDevice::lookup(const Table<T> &table, uint64_t handle) const {
-  std::shared_lock lock{_mutex};
-  auto it = table.find(handle);
-  return it == table.end() ? nullptr : it->second;
+  _streams.clear();
+  _shaders.clear();
+  _buffers.clear();
+  _textures.clear();
+  _events.clear();
 }
 
 std::vector<std::pair<std::string, uint64_t>> VulkanDevice::statistics() const {
@@ -1308,20 +1292,13 @@ BufferCreationInfo VulkanDevice::create_buffer(size_t element_stride, size_t ele
   uint64_t handle = next_handle();
   BufferCreationInfo info{handle, reinterpret_cast<void *>(buffer->buffer), element_stride,
                           bytes};
-  std::unique_lock lock{_mutex};
-  _buffers.emplace(handle, std::move(buffer));
+  _buffers.insert(handle, std::move(buffer));
   return info;
 }
 
 void VulkanDevice::destroy_buffer(uint64_t handle) noexcept {
-  std::shared_ptr<VulkanBuffer> buffer;
-  std::unique_lock lock{_mutex};
-  auto it = _buffers.find(handle);
-  if (it == _buffers.end())
-    return;
-  buffer = std::move(it->second);
-  _buffers.erase(it);
-  lock.unlock();
+  // Released here, outside the table's lock (a stream drains its queue).
+  _buffers.take(handle);
 }
 
 ResourceCreationInfo VulkanDevice::create_texture(PixelStorage storage, uint32_t dimension,
@@ -1439,63 +1416,40 @@ ResourceCreationInfo VulkanDevice::create_texture(PixelStorage storage, uint32_t
       "zeroing " + description);
   uint64_t handle = next_handle();
   ResourceCreationInfo result{handle, reinterpret_cast<void *>(texture->image)};
-  std::unique_lock lock{_mutex};
-  _textures.emplace(handle, std::move(texture));
+  _textures.insert(handle, std::move(texture));
   return result;
 }
 
 void VulkanDevice::destroy_texture(uint64_t handle) noexcept {
-  std::shared_ptr<VulkanTexture> texture;
-  std::unique_lock lock{_mutex};
-  auto it = _textures.find(handle);
-  if (it == _textures.end())
-    return;
-  texture = std::move(it->second);
-  _textures.erase(it);
-  lock.unlock();
+  // Released here, outside the table's lock (a stream drains its queue).
+  _textures.take(handle);
 }
 
 ResourceCreationInfo VulkanDevice::create_stream(const StreamOption &option) {
   Queue &queue = *_core->queues[_next_queue.fetch_add(1) % _core->queues.size()];
   auto stream = std::make_shared<VulkanStream>(_core, queue, option, _counters);
   uint64_t handle = next_handle();
-  std::unique_lock lock{_mutex};
-  _streams.emplace(handle, std::move(stream));
+  _streams.insert(handle, std::move(stream));
   return {handle, nullptr};
 }
 
 void VulkanDevice::destroy_stream(uint64_t handle) noexcept {
-  std::shared_ptr<VulkanStream> stream;
-  {
-    std::unique_lock lock{_mutex};
-    auto it = _streams.find(handle);
-    if (it == _streams.end())
-      return;
-    stream = std::move(it->second);
-    _streams.erase(it);
-  }
-  // Drained and joined here, outside the lock.
-  stream.reset();
+  // Released here, outside the table's lock (a stream drains its queue).
+  _streams.take(handle);
 }
 
 void VulkanDevice::destroy_shader(uint64_t handle) noexcept {
-  std::shared_ptr<VulkanShader> shader;
-  std::unique_lock lock{_mutex};
-  auto it = _shaders.find(handle);
-  if (it == _shaders.end())
-    return;
-  shader = std::move(it->second);
-  _shaders.erase(it);
-  lock.unlock();
+  // Released here, outside the table's lock (a stream drains its queue).
+  _shaders.take(handle);
 }
 
 std::vector<ResourceUsage> VulkanDevice::shader_argument_usage(uint64_t handle) const {
-  std::shared_ptr<VulkanShader> shader = lookup(_shaders, handle);
+  std::shared_ptr<VulkanShader> shader = _shaders.find(handle);
   return shader ? shader->usage : std::vector<ResourceUsage>{};
 }
 
 void VulkanDevice::synchronize_stream(uint64_t stream_handle) {
-  std::shared_ptr<VulkanStream> stream = lookup(_streams, stream_handle);
+  std::shared_ptr<VulkanStream> stream = _streams.find(stream_handle);
   if (!stream)
     throw RuntimeError("synchronizing a stream that was destroyed");
   stream->synchronize();
@@ -1515,26 +1469,19 @@ ResourceCreationInfo VulkanDevice::create_event() {
   check(vkCreateSemaphore(_core->device, &info, nullptr, &event->semaphore),
         "vkCreateSemaphore", "creating an event");
   uint64_t handle = next_handle();
-  std::unique_lock lock{_mutex};
-  _events.emplace(handle, std::move(event));
+  _events.insert(handle, std::move(event));
   return {handle, nullptr};
 }
 
 void VulkanDevice::destroy_event(uint64_t handle) noexcept {
-  std::shared_ptr<VulkanEvent> event;
-  std::unique_lock lock{_mutex};
-  auto it = _events.find(handle);
-  if (it == _events.end())
-    return;
-  event = std::move(it->second);
-  _events.erase(it);
-  lock.unlock();
+  // Released here, outside the table's lock (a stream drains its queue).
+  _events.take(handle);
 }
 
 void VulkanDevice::signal_event(uint64_t event_handle, uint64_t stream_handle,
                                 uint64_t value) {
-  std::shared_ptr<VulkanStream> stream = lookup(_streams, stream_handle);
-  std::shared_ptr<VulkanEvent> event = lookup(_events, event_handle);
+  std::shared_ptr<VulkanStream> stream = _streams.find(stream_handle);
+  std::shared_ptr<VulkanEvent> event = _events.find(event_handle);
   if (!stream || !event)
     throw RuntimeError(std::string("signalling ") + (event ? "on a stream" : "an event") +
                        " that was destroyed");
@@ -1546,8 +1493,8 @@ void VulkanDevice::signal_event(uint64_t event_handle, uint64_t stream_handle,
 }
 
 void VulkanDevice::wait_event(uint64_t event_handle, uint64_t stream_handle, uint64_t value) {
-  std::shared_ptr<VulkanStream> stream = lookup(_streams, stream_handle);
-  std::shared_ptr<VulkanEvent> event = lookup(_events, event_handle);
+  std::shared_ptr<VulkanStream> stream = _streams.find(stream_handle);
+  std::shared_ptr<VulkanEvent> event = _events.find(event_handle);
   if (!stream || !event)
     throw RuntimeError(std::string("waiting for ") +
                        (event ? "an event on a stream" : "an event") + " that was destroyed");
@@ -1561,7 +1508,7 @@ void VulkanDevice::wait_event(uint64_t event_handle, uint64_t stream_handle, uin
 }
 
 void VulkanDevice::synchronize_event(uint64_t event_handle, uint64_t value) {
-  std::shared_ptr<VulkanEvent> event = lookup(_events, event_handle);
+  std::shared_ptr<VulkanEvent> event = _events.find(event_handle);
   if (!event)
     throw RuntimeError("synchronizing an event that was destroyed");
   {
@@ -1579,7 +1526,7 @@ void VulkanDevice::synchronize_event(uint64_t event_handle, uint64_t value) {
 }
 
 bool VulkanDevice::is_event_completed(uint64_t event_handle, uint64_t value) {
-  std::shared_ptr<VulkanEvent> event = lookup(_events, event_handle);
+  std::shared_ptr<VulkanEvent> event = _events.find(event_handle);
   if (!event)
     throw RuntimeError("querying an event that was destroyed");
   uint64_t current = 0;
@@ -1602,7 +1549,7 @@ struct VulkanDevice::ArgumentArena {
 VulkanCommand VulkanDevice::prepare(Command &command,
                                     const std::shared_ptr<ArgumentArena> &arena) {
   auto buffer_or_throw = [&](uint64_t handle, const char *what) {
-    std::shared_ptr<VulkanBuffer> buffer = lookup(_buffers, handle);
+    std::shared_ptr<VulkanBuffer> buffer = _buffers.find(handle);
     if (!buffer)
       throw RuntimeError(std::string(what) + ": the buffer was destroyed or never created");
     return buffer;
@@ -1615,7 +1562,7 @@ VulkanCommand VulkanDevice::prepare(Command &command,
                          " bytes");
   };
   auto texture_or_throw = [&](uint64_t handle, size_t size, const char *what) {
-    std::shared_ptr<VulkanTexture> texture = lookup(_textures, handle);
+    std::shared_ptr<VulkanTexture> texture = _textures.find(handle);
     if (!texture)
       throw RuntimeError(std::string(what) + ": the image was destroyed or never created");
     if (size != texture->size_bytes())
@@ -1754,7 +1701,7 @@ VulkanCommand VulkanDevice::prepare(Command &command,
 
 VulkanCommand VulkanDevice::prepare_dispatch(ShaderDispatchCommand &command,
                                              const std::shared_ptr<ArgumentArena> &arena) {
-  std::shared_ptr<VulkanShader> shader = lookup(_shaders, command.shader());
+  std::shared_ptr<VulkanShader> shader = _shaders.find(command.shader());
   if (!shader)
     throw RuntimeError("kernel @" + command.kernel_name() + ": the shader was destroyed");
   const VulkanKernelInfo &info = shader->info;
@@ -1795,7 +1742,7 @@ VulkanCommand VulkanDevice::prepare_dispatch(ShaderDispatchCommand &command,
     case VulkanArgument::Kind::Buffer: {
       if (arg.tag != ShaderDispatchCommand::Argument::Tag::BUFFER)
         throw fail(i, "must be a buffer");
-      std::shared_ptr<VulkanBuffer> b = lookup(_buffers, arg.handle);
+      std::shared_ptr<VulkanBuffer> b = _buffers.find(arg.handle);
       if (!b)
         throw fail(i, "is a buffer that was destroyed");
       if (arg.stride != expected.element_stride)
@@ -1827,7 +1774,7 @@ VulkanCommand VulkanDevice::prepare_dispatch(ShaderDispatchCommand &command,
     case VulkanArgument::Kind::Volume: {
       if (arg.tag != ShaderDispatchCommand::Argument::Tag::TEXTURE)
         throw fail(i, std::string("must be ") + kind_name(expected.kind));
-      std::shared_ptr<VulkanTexture> t = lookup(_textures, arg.handle);
+      std::shared_ptr<VulkanTexture> t = _textures.find(arg.handle);
       if (!t)
         throw fail(i, "is an image that was destroyed");
       uint32_t dimension = expected.kind == VulkanArgument::Kind::Image ? 2 : 3;
@@ -1945,7 +1892,7 @@ VulkanCommand VulkanDevice::prepare_dispatch(ShaderDispatchCommand &command,
 }
 
 void VulkanDevice::dispatch(uint64_t stream_handle, CommandList &&list) {
-  std::shared_ptr<VulkanStream> stream = lookup(_streams, stream_handle);
+  std::shared_ptr<VulkanStream> stream = _streams.find(stream_handle);
   if (!stream)
     throw RuntimeError("dispatch to a stream that was destroyed");
   // Every command is validated before anything of the list is queued.
@@ -2147,8 +2094,7 @@ ResourceCreationInfo VulkanDevice::create_shader_from_spirv(const std::vector<ui
   }
 
   uint64_t handle = next_handle();
-  std::unique_lock lock{_mutex};
-  _shaders.emplace(handle, std::move(shader));
+  _shaders.insert(handle, std::move(shader));
   return {handle, nullptr};
 }
 

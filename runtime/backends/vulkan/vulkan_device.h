@@ -23,6 +23,7 @@
 
 #include "luisa/runtime/rhi/device_interface.h"
 #include "luisa/runtime/shader_cache.h"
+#include "../common/resource_table.h"
 
 #include <array>
 #include <atomic>
@@ -491,11 +492,6 @@ public:
   void disable_features(const std::string &list);
 
 private:
-  template <typename T>
-  using Table = std::unordered_map<uint64_t, std::shared_ptr<T>>;
-
-  template <typename T>
-  std::shared_ptr<T> lookup(const Table<T> &table, uint64_t handle) const;
   struct ArgumentArena;
   VulkanCommand prepare(Command &command, const std::shared_ptr<ArgumentArena> &arena);
   VulkanCommand prepare_dispatch(ShaderDispatchCommand &command,
@@ -519,12 +515,11 @@ private:
   std::mutex _cache_mutex;
   std::map<std::string, std::string> _pipeline_caches;
 
-  mutable std::shared_mutex _mutex;
-  Table<VulkanBuffer> _buffers;
-  Table<VulkanTexture> _textures;
-  Table<VulkanStream> _streams;
-  Table<VulkanShader> _shaders;
-  Table<VulkanEvent> _events;
+  backend::ResourceTable<VulkanBuffer> _buffers;
+  backend::ResourceTable<VulkanTexture> _textures;
+  backend::ResourceTable<VulkanStream> _streams;
+  backend::ResourceTable<VulkanShader> _shaders;
+  backend::ResourceTable<VulkanEvent> _events;
 };
 
 } // namespace luisa::compute::vulkan
