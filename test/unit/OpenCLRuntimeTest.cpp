@@ -27,73 +27,23 @@
 #include <thread>
 #include <vector>
 
+#include "BackendTestSupport.h"
+
 using namespace luisa;
 using namespace luisa::compute;
 
 namespace {
 
+using luisa::test::expect_error;
+using luisa::test::ScopedEnv;
+
 /// The opencl device, or null (with the reason) when there is none.
 Device *opencl_device(std::string *reason = nullptr) {
-  static std::optional<Device> device;
-  static std::string why;
-  static bool tried = false;
-  if (!tried) {
-    tried = true;
-    try {
-      Context context;
-      device.emplace(context.create_device("opencl"));
-    } catch (const RuntimeError &e) {
-      why = e.what();
-    }
-  }
-  if (reason)
-    *reason = why;
-  return device ? &*device : nullptr;
+  return luisa::test::backend_device("opencl", reason);
 }
 
-#define REQUIRE_OPENCL()                                                       \
-  std::string skip_reason_;                                                    \
-  if (!opencl_device(&skip_reason_))                                           \
-  GTEST_SKIP() << "SKIPPED: backend opencl has no usable device here: "        \
-               << skip_reason_
+#define REQUIRE_OPENCL() LUISA_REQUIRE_BACKEND("opencl")
 #define DEVICE (*opencl_device())
-
-/// Runs `f`, expecting a RuntimeError whose message contains every needle.
-template <typename F>
-void expect_error(F &&f, std::initializer_list<std::string> needles) {
-  try {
-    f();
-    FAIL() << "expected a RuntimeError";
-  } catch (const RuntimeError &e) {
-    std::string message = e.what();
-    for (const std::string &needle : needles)
-      EXPECT_NE(message.find(needle), std::string::npos)
-          << "message \"" << message << "\" lacks \"" << needle << "\"";
-  }
-}
-
-/// Sets an environment variable for one scope.
-class ScopedEnv {
-public:
-  ScopedEnv(const char *name, const char *value) : _name{name} {
-    if (const char *old = std::getenv(name))
-      _old = old;
-    if (value)
-      setenv(name, value, 1);
-    else
-      unsetenv(name);
-  }
-  ~ScopedEnv() {
-    if (_old)
-      setenv(_name, _old->c_str(), 1);
-    else
-      unsetenv(_name);
-  }
-
-private:
-  const char *_name;
-  std::optional<std::string> _old;
-};
 
 opencl::OclDevice &ocl_backend() {
   return *dynamic_cast<opencl::OclDevice *>(DEVICE.impl());

@@ -18,6 +18,8 @@
 #include <string>
 #include <vector>
 
+#include "BackendTestSupport.h"
+
 using namespace luisa;
 using namespace luisa::compute;
 
@@ -29,19 +31,7 @@ Device &cpu() {
   return device;
 }
 
-/// Runs `f`, expecting a RuntimeError whose message contains every needle.
-template <typename F>
-void expect_error(F &&f, std::initializer_list<std::string> needles) {
-  try {
-    f();
-    FAIL() << "expected a RuntimeError";
-  } catch (const RuntimeError &e) {
-    std::string message = e.what();
-    for (const std::string &needle : needles)
-      EXPECT_NE(message.find(needle), std::string::npos)
-          << "message \"" << message << "\" lacks \"" << needle << "\"";
-  }
-}
+using luisa::test::expect_error;
 
 } // namespace
 
