@@ -9,6 +9,9 @@ add_library(LuisaCodegenSpirv
 )
 target_include_directories(LuisaCodegenSpirv PUBLIC
   ${CMAKE_CURRENT_SOURCE_DIR}/include)
+# The bounds-check record is the OpenCL generator's (luisa/codegen/opencl/ABI.h).
+target_include_directories(LuisaCodegenSpirv PUBLIC
+  ${PROJECT_SOURCE_DIR}/codegen/opencl/include)
 target_link_libraries(LuisaCodegenSpirv
   PUBLIC LuisaIR LuisaPasses
   PRIVATE glslang::SPIRV SPIRV-Tools-opt SPIRV-Tools-static luisa_compile_options)

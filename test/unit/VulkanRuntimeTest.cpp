@@ -810,3 +810,86 @@ TEST(Vulkan, DispatchesBeyondTheDeviceGroupCountGoInPieces) {
   for (uint32_t m = 0; m < marks; ++m)
     ASSERT_EQ(got[m], m * 4096u + 1u) << m;
 }
+
+TEST(Vulkan, OutOfRangeAccessesAreReportedNotExecuted) {
+  REQUIRE_VULKAN();
+  Kernel1D kernel = [](BufferFloat small, BufferFloat big) {
+    UInt i = dispatch_id().x;
+    big.write(i, small.read(i) + 1.f);  // this line is named in the error
+  };
+  auto shader = DEVICE.compile(kernel);
+  Stream stream = DEVICE.create_stream();
+  Buffer<float> small = DEVICE.create_buffer<float>(10);
+  Buffer<float> big = DEVICE.create_buffer<float>(64);
+  std::string line = std::to_string(__LINE__ - 6);
+  std::string message;
+  try {
+    stream << shader(small, big).dispatch(64) << synchronize();
+    FAIL() << "expected a RuntimeError";
+  } catch (const RuntimeError &e) {
+    message = e.what();
+  }
+  for (std::string needle : {"kernel @" + shader.name() + " (defined at ",
+                             std::string("is out of bounds of argument #0 (a buffer) of 10 elements at "),
+                             "VulkanRuntimeTest.cpp:" + line + ":", std::string("(and 53 more)")})
+    EXPECT_NE(message.find(needle), std::string::npos)
+        << "message \"" << message << "\" lacks \"" << needle << "\"";
+  size_t at = message.find(": index ");
+  ASSERT_NE(at, std::string::npos) << message;
+  unsigned index = unsigned(std::stoul(message.substr(at + 8)));
+  EXPECT_GE(index, 10u) << message;
+  EXPECT_LT(index, 64u) << message;
+  // The in-range threads ran; the others read zero.
+  std::vector<float> got(64);
+  stream << big.copy_to(got.data()) << synchronize();
+  for (float v : got)
+    EXPECT_EQ(v, 1.f);
+  // The stream is usable after the error; a clean dispatch reports nothing,
+  // also after one with errors in the same list.
+  stream << shader(small, big).dispatch(10) << synchronize();
+  expect_error([&] {
+    stream << shader(small, big).dispatch(10) << shader(small, big).dispatch(11)
+           << shader(small, big).dispatch(10) << synchronize();
+  }, {"index 10 is out of bounds of argument #0 (a buffer) of 10 elements"});
+  stream << shader(small, big).dispatch(10) << synchronize();
+}
+
+TEST(Vulkan, OutOfRangeTexelsAndCallableAccessesAreReported) {
+  REQUIRE_VULKAN();
+  Kernel2D kernel = [](ImageFloat image) {
+    image.write(dispatch_id().xy() + make_uint2(2u), make_float4(1.f));
+  };
+  auto shader = DEVICE.compile(kernel);
+  Image<float> image = DEVICE.create_image<float>(PixelStorage::FLOAT4, 4, 4);
+  Stream stream = DEVICE.create_stream();
+  expect_error([&] { stream << shader(image).dispatch(4, 4) << synchronize(); },
+               {"kernel @" + shader.name(), "is outside argument #0 (an image) of 4 x 4 at ",
+                "VulkanRuntimeTest.cpp:", "(and 11 more)"});
+  std::vector<luisa::float4> texels(16);
+  stream << image.copy_to(texels.data()) << synchronize();
+  for (uint32_t y = 0; y < 4; ++y)
+    for (uint32_t x = 0; x < 4; ++x)
+      EXPECT_EQ(texels[y * 4 + x][0], x >= 2 && y >= 2 ? 1.f : 0.f) << x << ", " << y;
+  // Through a callable's parameter and a captured buffer.
+  Buffer<uint> captured = DEVICE.create_buffer<uint>(4);
+  Callable fetch = [](BufferUInt b, UInt i) { return b.read(i); };
+  Callable count = [&](UInt j) { (void)captured->atomic(j).fetch_add(1u); };
+  Kernel1D reader = [&](BufferUInt in, BufferUInt out, UInt j) {
+    UInt i = dispatch_id().x;
+    out.write(i, fetch(in, i));
+    count(j);
+  };
+  auto read_shader = DEVICE.compile(reader);
+  Buffer<uint> in = DEVICE.create_buffer<uint>(8), out = DEVICE.create_buffer<uint>(16);
+  expect_error([&] { stream << read_shader(in, out, 0u).dispatch(9) << synchronize(); },
+               {"index 8 is out of bounds of argument #0 (a buffer) of 8 elements at "});
+  expect_error([&] { stream << read_shader(in, out, 4u).dispatch(8) << synchronize(); },
+               {"index 4 is out of bounds of argument #3 (a captured resource, a buffer) "
+                "of 4 elements at ",
+                "(and 7 more)"});
+  // Off: no record, nothing reported (and no access out of range here).
+  ShaderOption off;
+  off.bounds_checks = false;
+  auto unchecked = DEVICE.compile(reader, off);
+  stream << unchecked(in, out, 0u).dispatch(8) << synchronize();
+}

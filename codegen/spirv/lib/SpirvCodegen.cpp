@@ -29,6 +29,8 @@
 
 #include "luisa/codegen/spirv/SpirvCodegen.h"
 
+#include "luisa/codegen/opencl/ABI.h"
+
 #include "luisa/ir/Layout.h"
 #include "luisa/ir/LuisaDialect.h"
 #include "luisa/ir/LuisaOps.h"
@@ -56,7 +58,9 @@
 #include <spirv-tools/optimizer.hpp>
 
 #include <limits>
+#include <cstdlib>
 #include <functional>
+#include <new>
 #include <map>
 #include <set>
 
@@ -80,6 +84,8 @@ struct Resource {
   spv::Id desc = 0;
   /// Float images: the same image through a uint view (unorm storage).
   spv::Id rawVariable = 0;
+  /// The kernel argument it is bound to (bounds-check records name it).
+  unsigned argument = 0;
   unsigned binding = 0;
 };
 
@@ -107,13 +113,16 @@ struct KernelState {
   KernelOp kernel;
   llvm::SetVector<spv::Id> interface;
   spv::Id dispatchSizeVar = 0;
+  /// With bounds checks: the error record (a runtime array of uint).
+  spv::Id errorsVar = 0;
   std::array<uint32_t, 3> blockSize{1, 1, 1};
 };
 
 class Emitter {
 public:
   Emitter(ModuleOp module, const CodegenOptions &options)
-      : module(module), options(options), builder(spv::Spv_1_5, 0, &logger) {}
+      : module(module), options(options), builderStorage(makeBuilder(&logger)),
+        builder(*builderStorage) {}
 
   LogicalResult run(std::vector<uint32_t> &binary, SmallVectorImpl<KernelInfo> *kernels);
 
@@ -158,6 +167,9 @@ private:
   LogicalResult emitLuisa(Operation &op);
   LogicalResult emitControlFlow(Operation &op);
   LogicalResult emitAtomic(AtomicOp op);
+  void emitCompareExchange(AtomicCompareExchangeOp op);
+  void emitImageRead(ImageReadOp op);
+  void emitImageWrite(ImageWriteOp op);
   /// fmod of two f32 values, exact (the helper function luisaFmod).
   spv::Id exactFmod(Type type, spv::Id x, spv::Id y);
   spv::Function *fmodFunction();
@@ -215,6 +227,18 @@ private:
     return builder.createBuiltinCall(regType(resultType), glslImport, instruction, args);
   }
   spv::Id builtinVar(spv::BuiltIn builtin, const char *name);
+  /// With bounds checks: whether `index` is within `buffer`'s view, having
+  /// recorded the access when it is not; null without bounds checks.
+  spv::Id checkIndex(Operation *op, Value buffer, Value index);
+  /// The same for a texel coordinate of an image or volume.
+  spv::Id checkTexel(Operation *op, Value image, Value coord);
+  /// Counts an access out of range and describes it if it is the first.
+  void recordError(Operation *op, unsigned argument, uint32_t kind,
+                   std::array<spv::Id, 3> coordinate, std::array<spv::Id, 3> extent);
+  unsigned siteOf(Operation *op);
+  /// Emits `access` (which defines its result) only when `inRange` is true
+  /// or null; otherwise the result is `type`'s zero. Returns the result.
+  spv::Id guarded(spv::Id inRange, spv::Id type, const std::function<spv::Id()> &access);
   /// The buffer element pointer for `buffer[index]`.
   spv::Id bufferElement(Value buffer, Value index, bool asUint = false);
   spv::Id loadUvec3(spv::Id var) {
@@ -224,7 +248,24 @@ private:
   ModuleOp module;
   const CodegenOptions &options;
   spv::SpvBuildLogger logger;
-  spv::Builder builder;
+  /// glslang 12's Builder leaves flags uninitialized (emitOpLines,
+  /// emitNonSemanticShaderDebugInfo: garbage there emitted debug
+  /// instructions and read missing parameter names), so it is constructed
+  /// in zeroed memory.
+  static spv::Builder *makeBuilder(spv::SpvBuildLogger *logger) {
+    void *memory = std::calloc(1, sizeof(spv::Builder));
+    if (!memory)
+      throw std::bad_alloc();
+    return new (memory) spv::Builder(spv::Spv_1_5, 0, logger);
+  }
+  struct BuilderDeleter {
+    void operator()(spv::Builder *b) const {
+      b->~Builder();
+      std::free(b);
+    }
+  };
+  std::unique_ptr<spv::Builder, BuilderDeleter> builderStorage;
+  spv::Builder &builder;
   spv::Id glslImport = 0;
   llvm::DenseMap<Type, spv::Id> regTypes, storageTypes;
   llvm::SmallVector<std::unique_ptr<FunctionState>> states;
@@ -234,6 +275,8 @@ private:
   std::set<std::string> capabilities;
   spv::Function *fmodHelper = nullptr;
   std::map<std::string, spv::Function *> mathHelpers;
+  std::vector<std::string> sites;
+  std::map<std::string, unsigned> siteIds;
   std::string firstError;
 };
 
@@ -584,6 +627,7 @@ LogicalResult Emitter::emitKernel(KernelOp op, KernelInfo &info) {
       if (floatAtomics)
         resources[i].uintAlias = makeVariable(builder.makeUintType(32), "_bits");
       resources[i].binding = binding;
+      resources[i].argument = unsigned(i);
       info.arguments[i].binding = binding++;
     } else if (isa<ImageType, VolumeType>(type)) {
       bool volume = isa<VolumeType>(type);
@@ -604,6 +648,7 @@ LogicalResult Emitter::emitKernel(KernelOp op, KernelInfo &info) {
       kernelState.interface.insert(var);
       resources[i].variable = var;
       resources[i].binding = binding;
+      resources[i].argument = unsigned(i);
       info.arguments[i].binding = binding++;
       // Reads: a sampled image of the texels' raw integers (OpImageFetch
       // needs no format, unlike OpImageRead of a storage image).
@@ -619,6 +664,24 @@ LogicalResult Emitter::emitKernel(KernelOp op, KernelInfo &info) {
       resources[i].rawVariable = raw;
       info.arguments[i].rawBinding = binding++;
     }
+  }
+
+  // The error record of bounds checks.
+  bool hasResources = llvm::any_of(entry.getArguments(), [](BlockArgument a) {
+    return isa<BufferType, ImageType, VolumeType>(a.getType());
+  });
+  if (options.boundsChecks && hasResources) {
+    spv::Id array = builder.makeRuntimeArray(builder.makeUintType(32));
+    builder.addDecoration(array, spv::DecorationArrayStride, 4);
+    spv::Id block = builder.makeStructType({array}, (prefix + "_errors_block").c_str());
+    builder.addDecoration(block, spv::DecorationBlock);
+    builder.addMemberDecoration(block, 0, spv::DecorationOffset, 0);
+    kernelState.errorsVar = builder.createVariable(
+        spv::NoPrecision, spv::StorageClassStorageBuffer, block, (prefix + "_errors").c_str());
+    builder.addDecoration(kernelState.errorsVar, spv::DecorationDescriptorSet, 0);
+    builder.addDecoration(kernelState.errorsVar, spv::DecorationBinding, int(binding));
+    kernelState.interface.insert(kernelState.errorsVar);
+    info.errorsBinding = binding++;
   }
 
   // The entry point.
@@ -723,8 +786,15 @@ FailureOr<spv::Function *> Emitter::specialize(CallableOp callable, CallOp call)
   spv::Block *entryBlock = nullptr;
   std::vector<std::vector<spv::Decoration>> precisions(parameters.size());
   std::string name = callable.getSymName().str();
+  // spv::Builder reads a name for every parameter.
+  std::vector<std::string> parameterNames;
+  for (size_t i = 0; i < parameters.size(); ++i)
+    parameterNames.push_back("p" + std::to_string(i));
+  std::vector<const char *> names;
+  for (const std::string &n : parameterNames)
+    names.push_back(n.c_str());
   spv::Function *function = builder.makeFunctionEntry(
-      spv::NoPrecision, returnType, name.c_str(), parameters, {}, precisions, &entryBlock);
+      spv::NoPrecision, returnType, name.c_str(), parameters, names, precisions, &entryBlock);
   specializations[key] = function;
 
   auto fs = std::make_unique<FunctionState>();
@@ -1989,6 +2059,120 @@ LogicalResult Emitter::emitVector(Operation &op) {
 }
 
 // ---------------------------------------------------------------------------
+// Bounds checks
+// ---------------------------------------------------------------------------
+
+unsigned Emitter::siteOf(Operation *op) {
+  std::string text = "<unknown>";
+  op->getLoc()->walk([&](Location inner) {
+    if (auto file = dyn_cast<FileLineColLoc>(inner)) {
+      text = (file.getFilename().getValue() + ":" + Twine(file.getLine()) + ":" +
+              Twine(file.getColumn()))
+                 .str();
+      return WalkResult::interrupt();
+    }
+    return WalkResult::advance();
+  });
+  auto [it, inserted] = siteIds.try_emplace(text, unsigned(sites.size()));
+  if (inserted)
+    sites.push_back(text);
+  return it->second;
+}
+
+void Emitter::recordError(Operation *op, unsigned argument, uint32_t kind,
+                          std::array<spv::Id, 3> coordinate, std::array<spv::Id, 3> extent) {
+  namespace abi = luisa::opencl;
+  spv::Id uint = builder.makeUintType(32), bt = builder.makeBoolType();
+  spv::Id scope = uintConstant(spv::ScopeDevice);
+  spv::Id relaxed = uintConstant(spv::MemorySemanticsMaskNone);
+  auto slot = [&](uint32_t index) {
+    return accessChain(spv::StorageClassStorageBuffer, kernel->errorsVar,
+                       {uintConstant(0), uintConstant(index)});
+  };
+  // A 64-bit count in two words: the high one when the low one wraps.
+  spv::Id before = builder.createOp(spv::OpAtomicIAdd, uint,
+                                    {slot(abi::kErrorCount), scope, relaxed, uintConstant(1)});
+  {
+    spv::Builder::If wrapped(builder.createBinOp(spv::OpIEqual, bt, before, uintConstant(~0u)),
+                             spv::SelectionControlMaskNone, builder);
+    builder.createOp(spv::OpAtomicIAdd, uint,
+                     {slot(abi::kErrorCountHigh), scope, relaxed, uintConstant(1)});
+    wrapped.makeEndIf();
+  }
+  // The first to claim the record describes itself.
+  spv::Id claimed = builder.createOp(
+      spv::OpAtomicCompareExchange, uint,
+      {slot(abi::kErrorClaimed), scope, relaxed, relaxed, uintConstant(1), uintConstant(0)});
+  spv::Builder::If first(builder.createBinOp(spv::OpIEqual, bt, claimed, uintConstant(0)),
+                         spv::SelectionControlMaskNone, builder);
+  auto store = [&](uint32_t index, spv::Id value) { builder.createStore(value, slot(index)); };
+  store(abi::kErrorArgument, uintConstant(argument));
+  store(abi::kErrorIndex, coordinate[0]);
+  store(abi::kErrorSize, extent[0]);
+  store(abi::kErrorSite, uintConstant(siteOf(op)));
+  store(abi::kErrorKind, uintConstant(kind));
+  store(abi::kErrorY, coordinate[1]);
+  store(abi::kErrorZ, coordinate[2]);
+  store(abi::kErrorHeight, extent[1]);
+  store(abi::kErrorDepth, extent[2]);
+  first.makeEndIf();
+}
+
+spv::Id Emitter::checkIndex(Operation *op, Value buffer, Value index) {
+  if (!kernel->errorsVar)
+    return 0;
+  const Resource &r = state().resources[buffer];
+  spv::Id bt = builder.makeBoolType();
+  spv::Id inRange = builder.createBinOp(spv::OpULessThan, bt, value(index), r.size);
+  spv::Builder::If outside(builder.createUnaryOp(spv::OpLogicalNot, bt, inRange),
+                           spv::SelectionControlMaskNone, builder);
+  recordError(op, r.argument, luisa::opencl::kErrorKindBuffer,
+              {value(index), uintConstant(0), uintConstant(0)},
+              {r.size, uintConstant(0), uintConstant(0)});
+  outside.makeEndIf();
+  return inRange;
+}
+
+spv::Id Emitter::checkTexel(Operation *op, Value image, Value coord) {
+  if (!kernel->errorsVar)
+    return 0;
+  const Resource &r = state().resources[image];
+  spv::Id uint = builder.makeUintType(32), bt = builder.makeBoolType();
+  bool volume = isa<VolumeType>(image.getType());
+  std::array<spv::Id, 3> c, e;
+  for (unsigned d = 0; d < 3; ++d) {
+    e[d] = builder.createCompositeExtract(r.desc, uint, d);
+    c[d] = d < (volume ? 3u : 2u) ? builder.createCompositeExtract(value(coord), uint, d)
+                                  : uintConstant(0);
+  }
+  spv::Id inRange = builder.makeBoolConstant(true);
+  for (unsigned d = 0; d < (volume ? 3u : 2u); ++d)
+    inRange = builder.createBinOp(spv::OpLogicalAnd, bt, inRange,
+                                  builder.createBinOp(spv::OpULessThan, bt, c[d], e[d]));
+  spv::Builder::If outside(builder.createUnaryOp(spv::OpLogicalNot, bt, inRange),
+                           spv::SelectionControlMaskNone, builder);
+  recordError(op, r.argument, luisa::opencl::kErrorKindTexel, c, e);
+  outside.makeEndIf();
+  return inRange;
+}
+
+spv::Id Emitter::guarded(spv::Id inRange, spv::Id type, const std::function<spv::Id()> &access) {
+  if (!inRange)
+    return access();
+  // Zero unless the access ran: through a variable, as the access may be
+  // several blocks (a compare-exchange loop).
+  spv::Id result = type ? builder.createVariable(spv::NoPrecision, spv::StorageClassFunction, type,
+                                                 "checked", builder.makeNullConstant(type))
+                        : 0;
+  spv::Builder::If inside(inRange, spv::SelectionControlMaskNone, builder);
+  spv::Id v = access();
+  if (type)
+    builder.createStore(v, result);
+  inside.makeEndIf();
+  return type ? builder.createLoad(result, spv::NoPrecision) : 0;
+}
+
+// ---------------------------------------------------------------------------
 // luisa
 // ---------------------------------------------------------------------------
 
@@ -2077,6 +2261,187 @@ PixelKind pixelKindOf(Type imageType) {
   if (auto volume = dyn_cast<VolumeType>(imageType))
     return volume.getPixelKind();
   return cast<ImageType>(imageType).getPixelKind();
+}
+
+void Emitter::emitCompareExchange(AtomicCompareExchangeOp a) {
+  Type t = a.getType();
+  spv::Id uint = builder.makeUintType(32);
+  spv::Id scope = uintConstant(spv::ScopeDevice);
+  spv::Id semantics = uintConstant(spv::MemorySemanticsMaskNone);
+  if (t.isF32()) {
+    spv::Id pointer = bufferElement(a.getBuffer(), a.getIndex(), true);
+    spv::Id expected = builder.createUnaryOp(spv::OpBitcast, uint, value(a.getExpected()));
+    spv::Id desired = builder.createUnaryOp(spv::OpBitcast, uint, value(a.getDesired()));
+    spv::Id old = builder.createOp(spv::OpAtomicCompareExchange, uint,
+                                   {pointer, scope, semantics, semantics, desired, expected});
+    define(a.getResult(), builder.createUnaryOp(spv::OpBitcast, regType(t), old));
+    return;
+  }
+  if (t.isInteger(64)) {
+    builder.addCapability(spv::CapabilityInt64Atomics);
+    capabilities.insert("Int64Atomics");
+  }
+  spv::Id pointer = bufferElement(a.getBuffer(), a.getIndex());
+  define(a.getResult(), builder.createOp(spv::OpAtomicCompareExchange, regType(t),
+                                         {pointer, scope, semantics, semantics,
+                                          value(a.getDesired()), value(a.getExpected())}));
+  return;
+}
+
+void Emitter::emitImageRead(ImageReadOp r) {
+  // The raw integers through the sampled uint view, converted as the
+  // storage (PixelStorage code in desc.w) says: unorm BYTE/SHORT
+  // divided by 255 or 65535 (one rounding), HALF unpacked, FLOAT
+  // reinterpreted, signed channels sign-extended; the channels the
+  // storage lacks read (0, 0, 0, 1).
+  const Resource &res = state().resources[r.getImage()];
+  PixelKind kind = pixelKindOf(r.getImage().getType());
+  spv::Id uint = builder.makeUintType(32), f32 = builder.makeFloatType(32);
+  spv::Id uvec4 = builder.makeVectorType(uint, 4);
+  spv::Id bt = builder.makeBoolType();
+  spv::Id storage = builder.createCompositeExtract(res.desc, uint, 3);
+  spv::Id group = builder.createBinOp(spv::OpUMod, uint, storage, uintConstant(3));
+  spv::Id channels = builder.createTriOp(
+      spv::OpSelect, uint, builder.createBinOp(spv::OpIEqual, bt, group, uintConstant(2)),
+      uintConstant(4), builder.createBinOp(spv::OpIAdd, uint, group, uintConstant(1)));
+  spv::Id rawImage = builder.createLoad(res.rawVariable, spv::NoPrecision);
+  Type coordType = r.getCoord().getType();
+  spv::Id coord = builder.createUnaryOp(
+      spv::OpBitcast, builder.makeVectorType(builder.makeIntType(32), int(lanes(coordType))),
+      value(r.getCoord()));
+  spv::Id rawTexel = builder.createOp(
+      spv::OpImageFetch, uvec4,
+      std::vector<spv::IdImmediate>{{true, rawImage},
+                                    {true, coord},
+                                    {false, unsigned(spv::ImageOperandsLodMask)},
+                                    {true, builder.makeIntConstant(0)}});
+  std::vector<spv::Id> lanesOut;
+  for (unsigned c = 0; c < 4; ++c) {
+    spv::Id v = builder.createCompositeExtract(rawTexel, uint, c);
+    spv::Id present = builder.createBinOp(spv::OpULessThan, bt, uintConstant(c), channels);
+    if (kind == PixelKind::Float) {
+      spv::Id isByte = builder.createBinOp(spv::OpULessThan, bt, storage, uintConstant(3));
+      spv::Id isUnorm = builder.createBinOp(spv::OpULessThan, bt, storage, uintConstant(6));
+      spv::Id isHalf = builder.createBinOp(spv::OpULessThan, bt, storage, uintConstant(12));
+      spv::Id scale = builder.createTriOp(spv::OpSelect, f32, isByte,
+                                          builder.makeFloatConstant(255.0f),
+                                          builder.makeFloatConstant(65535.0f));
+      spv::Id unorm = precise(builder.createBinOp(
+          spv::OpFDiv, f32, builder.createUnaryOp(spv::OpConvertUToF, f32, v), scale));
+      spv::Id half = builder.createCompositeExtract(
+          builder.createBuiltinCall(builder.makeVectorType(f32, 2), glslImport,
+                                    GLSLstd450UnpackHalf2x16, {v}),
+          f32, 0);
+      spv::Id single = builder.createUnaryOp(spv::OpBitcast, f32, v);
+      spv::Id converted = builder.createTriOp(
+          spv::OpSelect, f32, isUnorm, unorm,
+          builder.createTriOp(spv::OpSelect, f32, isHalf, half, single));
+      spv::Id missing = builder.makeFloatConstant(c == 3 ? 1.0f : 0.0f);
+      lanesOut.push_back(builder.createTriOp(spv::OpSelect, f32, present, converted, missing));
+    } else {
+      if (kind == PixelKind::Int) {
+        // Sign-extend BYTE (codes 0-2) and SHORT (3-5) channels.
+        spv::Id shift = builder.createTriOp(
+            spv::OpSelect, uint,
+            builder.createBinOp(spv::OpULessThan, bt, storage, uintConstant(3)),
+            uintConstant(24),
+            builder.createTriOp(
+                spv::OpSelect, uint,
+                builder.createBinOp(spv::OpULessThan, bt, storage, uintConstant(6)),
+                uintConstant(16), uintConstant(0)));
+        v = builder.createBinOp(spv::OpShiftRightArithmetic, uint,
+                                builder.createBinOp(spv::OpShiftLeftLogical, uint, v, shift),
+                                shift);
+      }
+      lanesOut.push_back(builder.createTriOp(spv::OpSelect, uint, present, v,
+                                             uintConstant(c == 3 ? 1 : 0)));
+    }
+  }
+  define(r.getResult(), builder.createCompositeConstruct(regType(r.getType()), lanesOut));
+  return;
+}
+
+void Emitter::emitImageWrite(ImageWriteOp w) {
+  const Resource &res = state().resources[w.getImage()];
+  spv::Id image = builder.createLoad(res.variable, spv::NoPrecision);
+  spv::Id texel = value(w.getValue());
+  PixelKind kind = pixelKindOf(w.getImage().getType());
+  if (kind != PixelKind::Float) {
+    // Integer channels narrower than 32 bits keep the low bits
+    // (Luisa truncates; _SINT/_UINT formats would saturate): shift
+    // them to the top and back, by 24 for BYTE, 16 for SHORT storage
+    // (PixelStorage codes 0-2 and 3-5, in desc.w).
+    spv::Id uint = builder.makeUintType(32), uvec4 = builder.makeVectorType(uint, 4);
+    spv::Id bt = builder.makeBoolType();
+    spv::Id storage = builder.createCompositeExtract(res.desc, uint, 3);
+    spv::Id isByte = builder.createBinOp(spv::OpULessThan, bt, storage, uintConstant(3));
+    spv::Id isShort = builder.createBinOp(spv::OpULessThan, bt, storage, uintConstant(6));
+    spv::Id shift = builder.createTriOp(
+        spv::OpSelect, uint, isByte, uintConstant(24),
+        builder.createTriOp(spv::OpSelect, uint, isShort, uintConstant(16), uintConstant(0)));
+    spv::Id shifts = builder.createCompositeConstruct(uvec4, {shift, shift, shift, shift});
+    texel = builder.createBinOp(spv::OpShiftLeftLogical, uvec4, texel, shifts);
+    texel = builder.createBinOp(kind == PixelKind::Int ? spv::OpShiftRightArithmetic
+                                                       : spv::OpShiftRightLogical,
+                                uvec4, texel, shifts);
+  }
+  if (kind == PixelKind::Float) {
+    // HALF storage (codes 9-11): round to half precision here, to
+    // nearest even (drivers' conversions may truncate); the device's
+    // conversion of the rounded value is then exact.
+    spv::Id uint = builder.makeUintType(32);
+    spv::Id uvec4 = builder.makeVectorType(uint, 4), vec4 = regType(w.getValue().getType());
+    spv::Id bt = builder.makeBoolType(), bvec4 = builder.makeVectorType(bt, 4);
+    auto splat4 = [&](spv::Id scalar, spv::Id type) {
+      return builder.makeCompositeConstant(type, {scalar, scalar, scalar, scalar});
+    };
+    spv::Id storage = builder.createCompositeExtract(res.desc, uint, 3);
+    spv::Id isHalf = builder.createBinOp(
+        spv::OpLogicalAnd, bt,
+        builder.createBinOp(spv::OpUGreaterThanEqual, bt, storage, uintConstant(9)),
+        builder.createBinOp(spv::OpULessThanEqual, bt, storage, uintConstant(11)));
+    spv::Id magnitude = builder.createBuiltinCall(vec4, glslImport, GLSLstd450FAbs, {texel});
+    spv::Id exponent = builder.createBinOp(
+        spv::OpShiftRightLogical, uvec4, builder.createUnaryOp(spv::OpBitcast, uvec4, magnitude),
+        splat4(uintConstant(23), uvec4));
+    // The quantum: 2^(max(e, -14) - 10) in half terms, as f32 bits.
+    spv::Id quantumExponent = builder.createBinOp(
+        spv::OpISub, uvec4,
+        builder.createBuiltinCall(uvec4, glslImport, GLSLstd450UMax,
+                                  {exponent, splat4(uintConstant(113), uvec4)}),
+        splat4(uintConstant(10), uvec4));
+    spv::Id quantum = builder.createUnaryOp(
+        spv::OpBitcast, vec4,
+        builder.createBinOp(spv::OpShiftLeftLogical, uvec4, quantumExponent,
+                            splat4(uintConstant(23), uvec4)));
+    spv::Id inverse = builder.createUnaryOp(
+        spv::OpBitcast, vec4,
+        builder.createBinOp(spv::OpShiftLeftLogical, uvec4,
+                            builder.createBinOp(spv::OpISub, uvec4, splat4(uintConstant(254), uvec4),
+                                                quantumExponent),
+                            splat4(uintConstant(23), uvec4)));
+    spv::Id rounded = precise(builder.createBinOp(
+        spv::OpFMul, vec4,
+        builder.createBuiltinCall(vec4, glslImport, GLSLstd450RoundEven,
+                                  {precise(builder.createBinOp(spv::OpFMul, vec4, texel, inverse))}),
+        quantum));
+    spv::Id tooLarge = builder.createBinOp(
+        spv::OpFOrdGreaterThan, bvec4,
+        builder.createBuiltinCall(vec4, glslImport, GLSLstd450FAbs, {rounded}),
+        splat4(builder.makeFloatConstant(65504.0f), vec4));
+    spv::Id infinity = builder.createBuiltinCall(
+        vec4, glslImport, GLSLstd450FSign, {rounded});
+    infinity = precise(builder.createBinOp(
+        spv::OpFMul, vec4, infinity,
+        splat4(builder.makeFloatConstant(std::numeric_limits<float>::infinity()), vec4)));
+    rounded = builder.createTriOp(spv::OpSelect, vec4, tooLarge, infinity, rounded);
+    texel = builder.createTriOp(spv::OpSelect, vec4, isHalf, rounded, texel);
+  }
+  if (kind == PixelKind::Int)
+    texel = builder.createUnaryOp(spv::OpBitcast,
+                                  builder.makeVectorType(builder.makeIntType(32), 4), texel);
+  builder.createNoResultOp(spv::OpImageWrite, {image, value(w.getCoord()), texel});
+  return;
 }
 
 LogicalResult Emitter::emitLuisa(Operation &op) {
@@ -2177,195 +2542,61 @@ LogicalResult Emitter::emitLuisa(Operation &op) {
         return success();
       })
       .Case([&](BufferReadOp r) {
-        spv::Id loaded = builder.createLoad(bufferElement(r.getBuffer(), r.getIndex()), spv::NoPrecision);
-        define(r.getResult(), fromStorage(r.getType(), loaded));
+        spv::Id inRange = checkIndex(&op, r.getBuffer(), r.getIndex());
+        define(r.getResult(), guarded(inRange, regType(r.getType()), [&] {
+                 spv::Id loaded = builder.createLoad(bufferElement(r.getBuffer(), r.getIndex()),
+                                                     spv::NoPrecision);
+                 return fromStorage(r.getType(), loaded);
+               }));
         return success();
       })
       .Case([&](BufferWriteOp w) {
-        builder.createStore(toStorage(w.getValue().getType(), value(w.getValue())),
-                            bufferElement(w.getBuffer(), w.getIndex()));
+        spv::Id inRange = checkIndex(&op, w.getBuffer(), w.getIndex());
+        guarded(inRange, 0, [&] {
+          builder.createStore(toStorage(w.getValue().getType(), value(w.getValue())),
+                              bufferElement(w.getBuffer(), w.getIndex()));
+          return spv::Id(0);
+        });
         return success();
       })
       .Case([&](BufferSizeOp s) {
         define(s.getResult(), state().resources[s.getBuffer()].size);
         return success();
       })
-      .Case([&](AtomicOp a) { return emitAtomic(a); })
+      .Case([&](AtomicOp a) -> LogicalResult {
+        spv::Id inRange = checkIndex(&op, a.getBuffer(), a.getIndex());
+        if (!inRange)
+          return emitAtomic(a);
+        LogicalResult result = success();
+        define(a.getResult(), guarded(inRange, regType(a.getType()), [&] {
+                 result = emitAtomic(a);
+                 return value(a.getResult());
+               }));
+        return result;
+      })
       .Case([&](AtomicCompareExchangeOp a) {
-        Type t = a.getType();
-        spv::Id scope = uintConstant(spv::ScopeDevice);
-        spv::Id semantics = uintConstant(spv::MemorySemanticsMaskNone);
-        if (t.isF32()) {
-          spv::Id pointer = bufferElement(a.getBuffer(), a.getIndex(), true);
-          spv::Id expected = builder.createUnaryOp(spv::OpBitcast, uint, value(a.getExpected()));
-          spv::Id desired = builder.createUnaryOp(spv::OpBitcast, uint, value(a.getDesired()));
-          spv::Id old = builder.createOp(spv::OpAtomicCompareExchange, uint,
-                                         {pointer, scope, semantics, semantics, desired, expected});
-          define(a.getResult(), builder.createUnaryOp(spv::OpBitcast, regType(t), old));
-          return success();
-        }
-        if (t.isInteger(64)) {
-          builder.addCapability(spv::CapabilityInt64Atomics);
-          capabilities.insert("Int64Atomics");
-        }
-        spv::Id pointer = bufferElement(a.getBuffer(), a.getIndex());
-        define(a.getResult(), builder.createOp(spv::OpAtomicCompareExchange, regType(t),
-                                               {pointer, scope, semantics, semantics,
-                                                value(a.getDesired()), value(a.getExpected())}));
+        spv::Id inRange = checkIndex(&op, a.getBuffer(), a.getIndex());
+        spv::Id checkedResult = guarded(inRange, regType(a.getType()), [&] {
+          emitCompareExchange(a);
+          return value(a.getResult());
+        });
+        define(a.getResult(), checkedResult);
         return success();
       })
       .Case([&](ImageReadOp r) {
-        // The raw integers through the sampled uint view, converted as the
-        // storage (PixelStorage code in desc.w) says: unorm BYTE/SHORT
-        // divided by 255 or 65535 (one rounding), HALF unpacked, FLOAT
-        // reinterpreted, signed channels sign-extended; the channels the
-        // storage lacks read (0, 0, 0, 1).
-        const Resource &res = state().resources[r.getImage()];
-        PixelKind kind = pixelKindOf(r.getImage().getType());
-        spv::Id uint = builder.makeUintType(32), f32 = builder.makeFloatType(32);
-        spv::Id uvec4 = builder.makeVectorType(uint, 4);
-        spv::Id bt = builder.makeBoolType();
-        spv::Id storage = builder.createCompositeExtract(res.desc, uint, 3);
-        spv::Id group = builder.createBinOp(spv::OpUMod, uint, storage, uintConstant(3));
-        spv::Id channels = builder.createTriOp(
-            spv::OpSelect, uint, builder.createBinOp(spv::OpIEqual, bt, group, uintConstant(2)),
-            uintConstant(4), builder.createBinOp(spv::OpIAdd, uint, group, uintConstant(1)));
-        spv::Id rawImage = builder.createLoad(res.rawVariable, spv::NoPrecision);
-        Type coordType = r.getCoord().getType();
-        spv::Id coord = builder.createUnaryOp(
-            spv::OpBitcast, builder.makeVectorType(builder.makeIntType(32), int(lanes(coordType))),
-            value(r.getCoord()));
-        spv::Id rawTexel = builder.createOp(
-            spv::OpImageFetch, uvec4,
-            std::vector<spv::IdImmediate>{{true, rawImage},
-                                          {true, coord},
-                                          {false, unsigned(spv::ImageOperandsLodMask)},
-                                          {true, builder.makeIntConstant(0)}});
-        std::vector<spv::Id> lanesOut;
-        for (unsigned c = 0; c < 4; ++c) {
-          spv::Id v = builder.createCompositeExtract(rawTexel, uint, c);
-          spv::Id present = builder.createBinOp(spv::OpULessThan, bt, uintConstant(c), channels);
-          if (kind == PixelKind::Float) {
-            spv::Id isByte = builder.createBinOp(spv::OpULessThan, bt, storage, uintConstant(3));
-            spv::Id isUnorm = builder.createBinOp(spv::OpULessThan, bt, storage, uintConstant(6));
-            spv::Id isHalf = builder.createBinOp(spv::OpULessThan, bt, storage, uintConstant(12));
-            spv::Id scale = builder.createTriOp(spv::OpSelect, f32, isByte,
-                                                builder.makeFloatConstant(255.0f),
-                                                builder.makeFloatConstant(65535.0f));
-            spv::Id unorm = precise(builder.createBinOp(
-                spv::OpFDiv, f32, builder.createUnaryOp(spv::OpConvertUToF, f32, v), scale));
-            spv::Id half = builder.createCompositeExtract(
-                builder.createBuiltinCall(builder.makeVectorType(f32, 2), glslImport,
-                                          GLSLstd450UnpackHalf2x16, {v}),
-                f32, 0);
-            spv::Id single = builder.createUnaryOp(spv::OpBitcast, f32, v);
-            spv::Id converted = builder.createTriOp(
-                spv::OpSelect, f32, isUnorm, unorm,
-                builder.createTriOp(spv::OpSelect, f32, isHalf, half, single));
-            spv::Id missing = builder.makeFloatConstant(c == 3 ? 1.0f : 0.0f);
-            lanesOut.push_back(builder.createTriOp(spv::OpSelect, f32, present, converted, missing));
-          } else {
-            if (kind == PixelKind::Int) {
-              // Sign-extend BYTE (codes 0-2) and SHORT (3-5) channels.
-              spv::Id shift = builder.createTriOp(
-                  spv::OpSelect, uint,
-                  builder.createBinOp(spv::OpULessThan, bt, storage, uintConstant(3)),
-                  uintConstant(24),
-                  builder.createTriOp(
-                      spv::OpSelect, uint,
-                      builder.createBinOp(spv::OpULessThan, bt, storage, uintConstant(6)),
-                      uintConstant(16), uintConstant(0)));
-              v = builder.createBinOp(spv::OpShiftRightArithmetic, uint,
-                                      builder.createBinOp(spv::OpShiftLeftLogical, uint, v, shift),
-                                      shift);
-            }
-            lanesOut.push_back(builder.createTriOp(spv::OpSelect, uint, present, v,
-                                                   uintConstant(c == 3 ? 1 : 0)));
-          }
-        }
-        define(r.getResult(), builder.createCompositeConstruct(regType(r.getType()), lanesOut));
+        spv::Id inRange = checkTexel(&op, r.getImage(), r.getCoord());
+        define(r.getResult(), guarded(inRange, regType(r.getType()), [&] {
+                 emitImageRead(r);
+                 return value(r.getResult());
+               }));
         return success();
       })
       .Case([&](ImageWriteOp w) {
-        const Resource &res = state().resources[w.getImage()];
-        spv::Id image = builder.createLoad(res.variable, spv::NoPrecision);
-        spv::Id texel = value(w.getValue());
-        PixelKind kind = pixelKindOf(w.getImage().getType());
-        if (kind != PixelKind::Float) {
-          // Integer channels narrower than 32 bits keep the low bits
-          // (Luisa truncates; _SINT/_UINT formats would saturate): shift
-          // them to the top and back, by 24 for BYTE, 16 for SHORT storage
-          // (PixelStorage codes 0-2 and 3-5, in desc.w).
-          spv::Id uint = builder.makeUintType(32), uvec4 = builder.makeVectorType(uint, 4);
-          spv::Id bt = builder.makeBoolType();
-          spv::Id storage = builder.createCompositeExtract(res.desc, uint, 3);
-          spv::Id isByte = builder.createBinOp(spv::OpULessThan, bt, storage, uintConstant(3));
-          spv::Id isShort = builder.createBinOp(spv::OpULessThan, bt, storage, uintConstant(6));
-          spv::Id shift = builder.createTriOp(
-              spv::OpSelect, uint, isByte, uintConstant(24),
-              builder.createTriOp(spv::OpSelect, uint, isShort, uintConstant(16), uintConstant(0)));
-          spv::Id shifts = builder.createCompositeConstruct(uvec4, {shift, shift, shift, shift});
-          texel = builder.createBinOp(spv::OpShiftLeftLogical, uvec4, texel, shifts);
-          texel = builder.createBinOp(kind == PixelKind::Int ? spv::OpShiftRightArithmetic
-                                                             : spv::OpShiftRightLogical,
-                                      uvec4, texel, shifts);
-        }
-        if (kind == PixelKind::Float) {
-          // HALF storage (codes 9-11): round to half precision here, to
-          // nearest even (drivers' conversions may truncate); the device's
-          // conversion of the rounded value is then exact.
-          spv::Id uint = builder.makeUintType(32);
-          spv::Id uvec4 = builder.makeVectorType(uint, 4), vec4 = regType(w.getValue().getType());
-          spv::Id bt = builder.makeBoolType(), bvec4 = builder.makeVectorType(bt, 4);
-          auto splat4 = [&](spv::Id scalar, spv::Id type) {
-            return builder.makeCompositeConstant(type, {scalar, scalar, scalar, scalar});
-          };
-          spv::Id storage = builder.createCompositeExtract(res.desc, uint, 3);
-          spv::Id isHalf = builder.createBinOp(
-              spv::OpLogicalAnd, bt,
-              builder.createBinOp(spv::OpUGreaterThanEqual, bt, storage, uintConstant(9)),
-              builder.createBinOp(spv::OpULessThanEqual, bt, storage, uintConstant(11)));
-          spv::Id magnitude = builder.createBuiltinCall(vec4, glslImport, GLSLstd450FAbs, {texel});
-          spv::Id exponent = builder.createBinOp(
-              spv::OpShiftRightLogical, uvec4, builder.createUnaryOp(spv::OpBitcast, uvec4, magnitude),
-              splat4(uintConstant(23), uvec4));
-          // The quantum: 2^(max(e, -14) - 10) in half terms, as f32 bits.
-          spv::Id quantumExponent = builder.createBinOp(
-              spv::OpISub, uvec4,
-              builder.createBuiltinCall(uvec4, glslImport, GLSLstd450UMax,
-                                        {exponent, splat4(uintConstant(113), uvec4)}),
-              splat4(uintConstant(10), uvec4));
-          spv::Id quantum = builder.createUnaryOp(
-              spv::OpBitcast, vec4,
-              builder.createBinOp(spv::OpShiftLeftLogical, uvec4, quantumExponent,
-                                  splat4(uintConstant(23), uvec4)));
-          spv::Id inverse = builder.createUnaryOp(
-              spv::OpBitcast, vec4,
-              builder.createBinOp(spv::OpShiftLeftLogical, uvec4,
-                                  builder.createBinOp(spv::OpISub, uvec4, splat4(uintConstant(254), uvec4),
-                                                      quantumExponent),
-                                  splat4(uintConstant(23), uvec4)));
-          spv::Id rounded = precise(builder.createBinOp(
-              spv::OpFMul, vec4,
-              builder.createBuiltinCall(vec4, glslImport, GLSLstd450RoundEven,
-                                        {precise(builder.createBinOp(spv::OpFMul, vec4, texel, inverse))}),
-              quantum));
-          spv::Id tooLarge = builder.createBinOp(
-              spv::OpFOrdGreaterThan, bvec4,
-              builder.createBuiltinCall(vec4, glslImport, GLSLstd450FAbs, {rounded}),
-              splat4(builder.makeFloatConstant(65504.0f), vec4));
-          spv::Id infinity = builder.createBuiltinCall(
-              vec4, glslImport, GLSLstd450FSign, {rounded});
-          infinity = precise(builder.createBinOp(
-              spv::OpFMul, vec4, infinity,
-              splat4(builder.makeFloatConstant(std::numeric_limits<float>::infinity()), vec4)));
-          rounded = builder.createTriOp(spv::OpSelect, vec4, tooLarge, infinity, rounded);
-          texel = builder.createTriOp(spv::OpSelect, vec4, isHalf, rounded, texel);
-        }
-        if (kind == PixelKind::Int)
-          texel = builder.createUnaryOp(spv::OpBitcast,
-                                        builder.makeVectorType(builder.makeIntType(32), 4), texel);
-        builder.createNoResultOp(spv::OpImageWrite, {image, value(w.getCoord()), texel});
+        spv::Id inRange = checkTexel(&op, w.getImage(), w.getCoord());
+        guarded(inRange, 0, [&] {
+          emitImageWrite(w);
+          return spv::Id(0);
+        });
         return success();
       })
       .Case([&](ImageSizeOp s) {
@@ -2612,6 +2843,8 @@ LogicalResult Emitter::run(std::vector<uint32_t> &binary, SmallVectorImpl<Kernel
   if (kernels)
     for (KernelInfo &info : infos) {
       info.capabilities.assign(capabilities.begin(), capabilities.end());
+      if (info.errorsBinding)
+        info.sites = sites;
       kernels->push_back(std::move(info));
     }
   return success();
@@ -2687,6 +2920,10 @@ void registerToSpirvTranslation() {
       "luisa-spirv-fast-math",
       llvm::cl::desc("SPIR-V: the driver's GLSL.std.450 math, float ops may contract"),
       llvm::cl::init(false));
+  static llvm::cl::opt<bool> boundsChecks(
+      "luisa-spirv-bounds-checks",
+      llvm::cl::desc("SPIR-V: check buffer indices and texel coordinates, recording errors"),
+      llvm::cl::init(false));
   static llvm::cl::opt<bool> optimize("luisa-spirv-optimize",
                                       llvm::cl::desc("SPIR-V: run spirv-opt's performance passes"),
                                       llvm::cl::init(false));
@@ -2699,6 +2936,7 @@ void registerToSpirvTranslation() {
         CodegenOptions options;
         options.optimize = optimize;
         options.fastMath = fastMath;
+        options.boundsChecks = boundsChecks;
         FailureOr<std::vector<uint32_t>> binary = translateToSpirv(module, options);
         if (failed(binary))
           return failure();

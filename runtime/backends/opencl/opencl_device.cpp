@@ -2,6 +2,8 @@
 
 #include "opencl_device.h"
 
+#include "../common/bounds_record.h"
+
 #include "luisa/codegen/opencl/ABI.h"
 #include "luisa/runtime/context.h"
 #include "luisa/runtime/error.h"
@@ -1018,36 +1020,20 @@ struct DispatchRecord {
   }
 };
 
-/// The first error of a record, in the cpu backend's words: "index 10 is out
-/// of bounds of argument #0 (a buffer) of 10 elements at main.cpp:42:16".
+/// The first error of a record, in the cpu backend's words.
 std::string describe_record(const OclShader &shader,
                             const std::vector<bool> &captured,
                             const Record &r) {
-  namespace abi = luisa::opencl;
-  bool texel = r[abi::kErrorKind] == abi::kErrorKindTexel;
-  cl_uint argument = r[abi::kErrorArgument];
-  std::string what = texel ? "an image" : "a buffer";
-  if (argument < shader.arguments.size())
-    what = "argument #" + std::to_string(argument) + " (" +
-           (argument < captured.size() && captured[argument]
-                ? "a captured resource, "
-                : "") +
-           kind_name(shader.arguments[argument].kind) + ")";
-  cl_uint site = r[abi::kErrorSite];
-  std::string at = site < shader.sites.size() ? shader.sites[site] : "<unknown>";
-  if (!texel)
-    return "index " + std::to_string(r[abi::kErrorIndex]) +
-           " is out of bounds of " + what + " of " +
-           std::to_string(r[abi::kErrorSize]) + " elements at " + at;
-  cl_uint z = r[abi::kErrorZ], depth = r[abi::kErrorDepth];
-  std::string coordinate = "(" + std::to_string(r[abi::kErrorIndex]) + ", " +
-                           std::to_string(r[abi::kErrorY]) +
-                           (depth > 1 || z ? ", " + std::to_string(z) : "") + ")";
-  std::string extent = std::to_string(r[abi::kErrorSize]) + " x " +
-                       std::to_string(r[abi::kErrorHeight]) +
-                       (depth > 1 ? " x " + std::to_string(depth) : "");
-  return "texel " + coordinate + " is outside " + what + " of " + extent +
-         " at " + at;
+  return backend::describe_bounds_error(
+      r.data(),
+      [&](uint32_t argument) -> std::string {
+        if (argument >= shader.arguments.size())
+          return {};
+        return "argument #" + std::to_string(argument) + " (" +
+               (argument < captured.size() && captured[argument] ? "a captured resource, " : "") +
+               kind_name(shader.arguments[argument].kind) + ")";
+      },
+      shader.sites);
 }
 
 } // namespace
@@ -1198,8 +1184,7 @@ OclStream::Enqueue OclDevice::prepare_dispatch(ShaderDispatchCommand &command) {
                            error_name(info != CL_SUCCESS ? info : status));
       const Record &r = record->host;
       record->zero = std::all_of(r.begin(), r.end(), [](cl_uint v) { return v == 0; });
-      uint64_t count = uint64_t(r[abi::kErrorCount]) |
-                       uint64_t(r[abi::kErrorCountHigh]) << 32;
+      uint64_t count = backend::bounds_error_count(r.data());
       if (count == 0 && r[abi::kErrorClaimed] == 0)
         return;
       std::string message = "kernel " + shader->display_name + ": " +

@@ -49,6 +49,7 @@ ResourceCreationInfo VulkanDevice::create_shader(const ShaderModule &module,
   // them the driver's GLSL.std.450 built-ins serve (docs/runtime.md).
   options.preciseMath = _core->features.float64 && _core->features.int64;
   options.optimize = false;
+  options.boundsChecks = option.bounds_checks;
   options.debugLocations = true;
   llvm::SmallVector<luisa::spirv::KernelInfo> kernels;
   mlir::FailureOr<std::vector<uint32_t>> binary =
@@ -68,6 +69,8 @@ ResourceCreationInfo VulkanDevice::create_shader(const ShaderModule &module,
   info.argument_buffer_size = kernel->argumentBufferSize;
   info.shared_memory_bytes = kernel->sharedMemoryBytes;
   info.capabilities = kernel->capabilities;
+  info.errors_binding = kernel->errorsBinding;
+  info.sites = kernel->sites;
   for (const luisa::spirv::ArgumentInfo &a : kernel->arguments)
     info.arguments.push_back({convert(a.kind), a.size, a.alignment, a.elementStride,
                               a.pixelKind, a.offset, a.binding, a.rawBinding});
@@ -83,6 +86,7 @@ ResourceCreationInfo VulkanDevice::create_shader(const ShaderModule &module,
   }
   std::string key = std::string("fast_math=") + (options.fastMath ? "1" : "0") +
                     ";precise_math=" + (options.preciseMath ? "1" : "0") +
+                    ";bounds_checks=" + (options.boundsChecks ? "1" : "0") +
                     ";optimize=" + (options.optimize ? "1" : "0");
   return create_shader_from_spirv(*binary, info, prepared.display_name(), prepared.usage(),
                                   key);

@@ -2,6 +2,8 @@
 
 #include "vulkan_device.h"
 
+#include "../common/bounds_record.h"
+
 // Vulkan structures are initialised by their sType alone.
 #pragma GCC diagnostic ignored "-Wmissing-field-initializers"
 
@@ -887,6 +889,14 @@ void VulkanStream::retire(bool all) {
     completed = 0;
   while (!_in_flight.empty() && (failure || _in_flight.front().value <= completed)) {
     InFlight &done = _in_flight.front();
+    if (!failure)
+      for (auto &hook : done.completed) {
+        try {
+          hook();
+        } catch (...) {
+          record_error(std::current_exception());
+        }
+      }
     if (done.command_buffer)
       vkFreeCommandBuffers(_core->device, _command_pool, 1, &done.command_buffer);
     if (done.descriptor_pool)
@@ -1017,7 +1027,7 @@ void VulkanStream::execute_list(Job &job) {
     size_t last = first;
     while (last + 1 < layers && !downloads(last))
       ++last;
-    bool has_downloads = false;
+    bool has_downloads = false, has_checks = false;
     uint32_t sets = 0, buffers = 0, images = 0, sampled = 0;
     for (size_t l = first; l <= last; ++l)
       for (uint32_t index : schedule.layer(l)) {
@@ -1026,6 +1036,7 @@ void VulkanStream::execute_list(Job &job) {
           std::memcpy(command.staging->memory.mapped, command.upload_source,
                       command.host_bytes);
         has_downloads = has_downloads || command.download_target;
+        has_checks = has_checks || bool(command.completed);
         sets += command.descriptor_sets;
         buffers += command.descriptor_buffers;
         images += command.descriptor_images;
@@ -1061,6 +1072,15 @@ void VulkanStream::execute_list(Job &job) {
       if (has_downloads)
         memory_barrier(cb, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_ACCESS_TRANSFER_WRITE_BIT,
                        VK_PIPELINE_STAGE_HOST_BIT, VK_ACCESS_HOST_READ_BIT);
+      if (has_checks) {
+        // Bounds-check records are read by the host once this completes.
+        memory_barrier(cb, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_ACCESS_SHADER_WRITE_BIT,
+                       VK_PIPELINE_STAGE_HOST_BIT, VK_ACCESS_HOST_READ_BIT);
+        for (size_t l = first; l <= last; ++l)
+          for (uint32_t index : schedule.layer(l))
+            if ((*commands)[index].completed)
+              flight.completed.push_back(std::move((*commands)[index].completed));
+      }
       check(vkEndCommandBuffer(cb), "vkEndCommandBuffer", what);
       if (descriptors)
         flight.descriptor_pool = descriptors->release();
@@ -1831,15 +1851,51 @@ VulkanCommand VulkanDevice::prepare_dispatch(ShaderDispatchCommand &command,
   VkDeviceSize offset = (arena->bytes.size() + alignment - 1) / alignment * alignment;
   arena->bytes.resize(offset);
   arena->bytes += bytes;
+  // With bounds checks, the kernel's error record: zeroed, in the same
+  // host-visible buffer, read back once the dispatch completed.
+  constexpr VkDeviceSize record_bytes = luisa::opencl::kErrorRecordSize * sizeof(uint32_t);
+  VkDeviceSize record_offset = 0;
+  if (info.errors_binding) {
+    record_offset = (arena->bytes.size() + alignment - 1) / alignment * alignment;
+    arena->bytes.resize(record_offset + record_bytes);
+  }
 
   VulkanCommand result;
   result.what = "kernel " + shader->display_name + " dispatched over " + size_text(size);
   result.descriptor_sets = 1;
-  result.descriptor_buffers = uint32_t(1 + buffers.size());
+  result.descriptor_buffers = uint32_t(1 + buffers.size() + (info.errors_binding ? 1 : 0));
+  if (info.errors_binding) {
+    std::vector<bool> captured;
+    for (const ShaderDispatchCommand::Argument &arg : arguments)
+      captured.push_back(arg.captured);
+    result.completed = [arena, record_offset, shared = shader, captured = std::move(captured)] {
+      const auto *record = reinterpret_cast<const uint32_t *>(
+          static_cast<const std::byte *>(arena->buffer->memory.mapped) + record_offset);
+      uint64_t count = backend::bounds_error_count(record);
+      if (count == 0)
+        return;
+      std::string message =
+          "kernel " + shared->display_name + ": " +
+          backend::describe_bounds_error(
+              record,
+              [&](uint32_t i) -> std::string {
+                if (i >= shared->info.arguments.size())
+                  return {};
+                return "argument #" + std::to_string(i) + " (" +
+                       (i < captured.size() && captured[i] ? "a captured resource, " : "") +
+                       kind_name(shared->info.arguments[i].kind) + ")";
+              },
+              shared->info.sites);
+      if (count > 1)
+        message += " (and " + std::to_string(count - 1) + " more)";
+      throw RuntimeError(message);
+    };
+  }
   result.descriptor_images = uint32_t(images.size());
   result.descriptor_sampled = uint32_t(sampled.size());
   result.keep_alive = std::move(keep_alive);
   result.record = [shader = shader.get(), arena, offset, range = VkDeviceSize(bytes.size()),
+                   errors_binding = info.errors_binding, record_offset,
                    buffers = std::move(buffers), images = std::move(images),
                    sampled = std::move(sampled), groups, max_groups,
                    push = std::array<uint32_t, 4>{size[0], size[1], size[2], 0},
@@ -1847,7 +1903,7 @@ VulkanCommand VulkanDevice::prepare_dispatch(ShaderDispatchCommand &command,
     VkDescriptorSet set = descriptors->allocate(shader->set_layout, what);
     std::vector<VkDescriptorBufferInfo> buffer_infos;
     std::vector<VkDescriptorImageInfo> image_infos;
-    buffer_infos.reserve(buffers.size() + 1);
+    buffer_infos.reserve(buffers.size() + 2);
     // Reserved: the writes point into it.
     image_infos.reserve(images.size() + sampled.size());
     std::vector<VkWriteDescriptorSet> writes;
@@ -1865,6 +1921,10 @@ VulkanCommand VulkanDevice::prepare_dispatch(ShaderDispatchCommand &command,
     for (auto [binding, buffer] : buffers) {
       buffer_infos.push_back({buffer, 0, VK_WHOLE_SIZE});
       write(binding, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER).pBufferInfo = &buffer_infos.back();
+    }
+    if (errors_binding) {
+      buffer_infos.push_back({arena->buffer->buffer, record_offset, record_bytes});
+      write(errors_binding, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER).pBufferInfo = &buffer_infos.back();
     }
     for (auto [binding, view] : images) {
       image_infos.push_back({VK_NULL_HANDLE, view, VK_IMAGE_LAYOUT_GENERAL});
@@ -2018,6 +2078,11 @@ ResourceCreationInfo VulkanDevice::create_shader_from_spirv(const std::vector<ui
                           VK_SHADER_STAGE_COMPUTE_BIT, nullptr});
       shader->sampled_bindings++;
     }
+  }
+  if (info.errors_binding) {
+    bindings.push_back({info.errors_binding, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1,
+                        VK_SHADER_STAGE_COMPUTE_BIT, nullptr});
+    shader->buffer_bindings++;
   }
   VkDescriptorSetLayoutCreateInfo set_info{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
   set_info.bindingCount = uint32_t(bindings.size());

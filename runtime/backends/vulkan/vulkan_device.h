@@ -289,6 +289,10 @@ struct VulkanKernelInfo {
   uint32_t argument_buffer_size = 16;
   uint64_t shared_memory_bytes = 0;
   std::vector<std::string> capabilities;
+  /// With bounds checks: the binding of the error record (0: none) and the
+  /// access sites it indexes (SpirvCodegen.h).
+  uint32_t errors_binding = 0;
+  std::vector<std::string> sites;
 };
 
 struct VulkanShader {
@@ -357,6 +361,9 @@ struct VulkanCommand {
   uint32_t descriptor_sets = 0, descriptor_buffers = 0, descriptor_images = 0,
            descriptor_sampled = 0;
   std::vector<std::shared_ptr<void>> keep_alive;
+  /// Run once the command completed (a bounds-check record read back);
+  /// what it throws is the stream's error.
+  std::function<void()> completed;
 };
 
 /// Counters of what the streams did (statistics()).
@@ -404,6 +411,8 @@ private:
     VkCommandBuffer command_buffer = VK_NULL_HANDLE;
     VkDescriptorPool descriptor_pool = VK_NULL_HANDLE;
     std::vector<std::shared_ptr<void>> keep_alive;
+    /// The completion hooks of its commands.
+    std::vector<std::function<void()>> completed;
   };
 
   void push(Job job);

@@ -72,7 +72,7 @@ struct ShaderOption {
   /// Fast-math code generation (reassociation, no NaN/Inf guarantees).
   bool fast_math = false;
   /// Check buffer indices and image coordinates at run time and report
-  /// accesses out of range as errors (the CPU and OpenCL backends).
+  /// accesses out of range as errors (every backend).
   bool bounds_checks = true;
   /// Backend optimization level, 0 to 3.
   uint32_t opt_level = 3;

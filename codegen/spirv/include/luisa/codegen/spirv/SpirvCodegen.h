@@ -76,6 +76,12 @@ struct CodegenOptions {
   bool optimize = false;
   /// Emit OpLine debug locations back to the DSL source.
   bool debugLocations = true;
+  /// Check every buffer index (reads, writes, atomics) against the view's
+  /// size and every texel coordinate against the image's extent; out of
+  /// range the access is skipped (a read or an atomic gives zero) and
+  /// recorded in the kernel's error record (KernelInfo::errorsBinding), the
+  /// same record as the OpenCL generator's (luisa/codegen/opencl/ABI.h).
+  bool boundsChecks = false;
 };
 
 /// One argument of a kernel, as the backend binds it.
@@ -113,6 +119,15 @@ struct KernelInfo {
   uint32_t argumentBufferSize = 16;
   /// Bytes of workgroup (shared) memory the kernel declares.
   uint64_t sharedMemoryBytes = 0;
+  /// With bounds checks, for a kernel with buffer or image arguments: the
+  /// binding of a storage buffer of kErrorRecordSize uints (zero before the
+  /// dispatch) where out-of-range accesses count themselves and the first
+  /// describes itself (0: none). Argument indices in the record are
+  /// indices into `arguments`.
+  uint32_t errorsBinding = 0;
+  /// With bounds checks: "file:line:col" of every checked access of the
+  /// module, indexed by the record's kErrorSite.
+  std::vector<std::string> sites;
   /// Device features the module needs beyond Vulkan 1.2 compute:
   /// "Int8", "Int16", "Float16", "Int64", "Float64" (SPIR-V capability
   /// names).
