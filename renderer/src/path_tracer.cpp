@@ -413,7 +413,9 @@ PathTracer::Impl::Impl(Device &d, const Scene &scene, RenderOptions o)
                                              make_float4(radiance * radiance, 0.f));
     };
   };
-  shader = device.compile(render);
+  compute::ShaderOption shader_option;
+  shader_option.bounds_checks = o.bounds_checks;
+  shader = device.compile(render, shader_option);
   compile_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }

@@ -79,6 +79,8 @@ int main(int argc, char *argv[]) {
   app.add_option("--seed", options.seed, "random seed");
   app.add_option("--output,-o", outputs, "image files to write (.exr, .png)");
   app.add_flag("--explain", explain, "print what the kernel was specialized to");
+  app.add_flag("--bounds-checks", options.bounds_checks,
+               "check the kernel's buffer and image accesses (slower)");
   app.add_flag("--quiet,-q", quiet, "no progress bar");
   CLI11_PARSE(app, argc, argv);
   if (!parse_resolution(resolution_text, options.resolution)) {

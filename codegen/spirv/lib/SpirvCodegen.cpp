@@ -2081,41 +2081,59 @@ unsigned Emitter::siteOf(Operation *op) {
 
 void Emitter::recordError(Operation *op, unsigned argument, uint32_t kind,
                           std::array<spv::Id, 3> coordinate, std::array<spv::Id, 3> extent) {
-  namespace abi = luisa::opencl;
-  spv::Id uint = builder.makeUintType(32), bt = builder.makeBoolType();
-  spv::Id scope = uintConstant(spv::ScopeDevice);
-  spv::Id relaxed = uintConstant(spv::MemorySemanticsMaskNone);
-  auto slot = [&](uint32_t index) {
-    return accessChain(spv::StorageClassStorageBuffer, kernel->errorsVar,
-                       {uintConstant(0), uintConstant(index)});
-  };
-  // A 64-bit count in two words: the high one when the low one wraps.
-  spv::Id before = builder.createOp(spv::OpAtomicIAdd, uint,
-                                    {slot(abi::kErrorCount), scope, relaxed, uintConstant(1)});
-  {
-    spv::Builder::If wrapped(builder.createBinOp(spv::OpIEqual, bt, before, uintConstant(~0u)),
-                             spv::SelectionControlMaskNone, builder);
-    builder.createOp(spv::OpAtomicIAdd, uint,
-                     {slot(abi::kErrorCountHigh), scope, relaxed, uintConstant(1)});
-    wrapped.makeEndIf();
+  // One helper function per kernel (the record is the kernel's variable),
+  // so that each checked access adds only a compare and a call.
+  spv::Id uint = builder.makeUintType(32);
+  std::string key = "luisa_record_error." + kernel->kernel.getSymName().str();
+  spv::Function *helper = mathHelpers[key];
+  if (!helper) {
+    namespace abi = luisa::opencl;
+    spv::Block *saved = builder.getBuildPoint();
+    spv::Block *entry = nullptr;
+    std::vector<spv::Id> params(9, uint);
+    std::vector<const char *> names{"argument", "kind", "site", "x", "y", "z",
+                                    "width", "height", "depth"};
+    std::vector<std::vector<spv::Decoration>> precisions(params.size());
+    helper = builder.makeFunctionEntry(spv::NoPrecision, builder.makeVoidType(),
+                                       "luisa_record_error", params, names, precisions, &entry);
+    mathHelpers[key] = helper;
+    auto param = [&](int i) { return helper->getParamId(i); };
+    spv::Id bt = builder.makeBoolType();
+    spv::Id scope = uintConstant(spv::ScopeDevice);
+    spv::Id relaxed = uintConstant(spv::MemorySemanticsMaskNone);
+    auto slot = [&](uint32_t index) {
+      return accessChain(spv::StorageClassStorageBuffer, kernel->errorsVar,
+                         {uintConstant(0), uintConstant(index)});
+    };
+    // A 64-bit count in two words: the high one when the low one wraps.
+    spv::Id before = builder.createOp(spv::OpAtomicIAdd, uint,
+                                      {slot(abi::kErrorCount), scope, relaxed, uintConstant(1)});
+    {
+      spv::Builder::If wrapped(builder.createBinOp(spv::OpIEqual, bt, before, uintConstant(~0u)),
+                               spv::SelectionControlMaskNone, builder);
+      builder.createOp(spv::OpAtomicIAdd, uint,
+                       {slot(abi::kErrorCountHigh), scope, relaxed, uintConstant(1)});
+      wrapped.makeEndIf();
+    }
+    // The first to claim the record describes itself.
+    spv::Id claimed = builder.createOp(
+        spv::OpAtomicCompareExchange, uint,
+        {slot(abi::kErrorClaimed), scope, relaxed, relaxed, uintConstant(1), uintConstant(0)});
+    spv::Builder::If first(builder.createBinOp(spv::OpIEqual, bt, claimed, uintConstant(0)),
+                           spv::SelectionControlMaskNone, builder);
+    const uint32_t slots[] = {abi::kErrorArgument, abi::kErrorKind, abi::kErrorSite,
+                              abi::kErrorIndex,    abi::kErrorY,    abi::kErrorZ,
+                              abi::kErrorSize,     abi::kErrorHeight, abi::kErrorDepth};
+    for (int i = 0; i < 9; ++i)
+      builder.createStore(param(i), slot(slots[i]));
+    first.makeEndIf();
+    builder.makeReturn(false);
+    builder.leaveFunction();
+    builder.setBuildPoint(saved);
   }
-  // The first to claim the record describes itself.
-  spv::Id claimed = builder.createOp(
-      spv::OpAtomicCompareExchange, uint,
-      {slot(abi::kErrorClaimed), scope, relaxed, relaxed, uintConstant(1), uintConstant(0)});
-  spv::Builder::If first(builder.createBinOp(spv::OpIEqual, bt, claimed, uintConstant(0)),
-                         spv::SelectionControlMaskNone, builder);
-  auto store = [&](uint32_t index, spv::Id value) { builder.createStore(value, slot(index)); };
-  store(abi::kErrorArgument, uintConstant(argument));
-  store(abi::kErrorIndex, coordinate[0]);
-  store(abi::kErrorSize, extent[0]);
-  store(abi::kErrorSite, uintConstant(siteOf(op)));
-  store(abi::kErrorKind, uintConstant(kind));
-  store(abi::kErrorY, coordinate[1]);
-  store(abi::kErrorZ, coordinate[2]);
-  store(abi::kErrorHeight, extent[1]);
-  store(abi::kErrorDepth, extent[2]);
-  first.makeEndIf();
+  builder.createFunctionCall(helper, {uintConstant(argument), uintConstant(kind),
+                                      uintConstant(siteOf(op)), coordinate[0], coordinate[1],
+                                      coordinate[2], extent[0], extent[1], extent[2]});
 }
 
 spv::Id Emitter::checkIndex(Operation *op, Value buffer, Value index) {
@@ -2543,11 +2561,26 @@ LogicalResult Emitter::emitLuisa(Operation &op) {
       })
       .Case([&](BufferReadOp r) {
         spv::Id inRange = checkIndex(&op, r.getBuffer(), r.getIndex());
-        define(r.getResult(), guarded(inRange, regType(r.getType()), [&] {
-                 spv::Id loaded = builder.createLoad(bufferElement(r.getBuffer(), r.getIndex()),
-                                                     spv::NoPrecision);
-                 return fromStorage(r.getType(), loaded);
-               }));
+        if (!inRange) {
+          spv::Id loaded = builder.createLoad(bufferElement(r.getBuffer(), r.getIndex()),
+                                              spv::NoPrecision);
+          define(r.getResult(), fromStorage(r.getType(), loaded));
+          return success();
+        }
+        // Branch-free: the element at index 0 when out of range (the view
+        // has one unless it is empty, then the buffer's first bytes), then
+        // zero; only the record is behind a branch.
+        spv::Id uint = builder.makeUintType(32);
+        spv::Id safe = builder.createTriOp(spv::OpSelect, uint, inRange, value(r.getIndex()),
+                                           uintConstant(0));
+        const Resource &res = state().resources[r.getBuffer()];
+        spv::Id pointer = accessChain(spv::StorageClassStorageBuffer, res.variable,
+                                      {uintConstant(0),
+                                       builder.createBinOp(spv::OpIAdd, uint, res.offset, safe)});
+        spv::Id loaded = fromStorage(r.getType(), builder.createLoad(pointer, spv::NoPrecision));
+        spv::Id type = regType(r.getType());
+        define(r.getResult(),
+               builder.createTriOp(spv::OpSelect, type, inRange, loaded, builder.makeNullConstant(type)));
         return success();
       })
       .Case([&](BufferWriteOp w) {

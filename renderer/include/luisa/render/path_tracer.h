@@ -43,6 +43,10 @@ struct RenderOptions {
   uint32_t rr_depth = 3;
   PixelFilter filter = PixelFilter::BOX;
   uint32_t seed = 0;
+  /// Compile the render kernel with the backends' bounds checks (a
+  /// debugging aid: the kernel's accesses are tested, and on Vulkan the
+  /// checks halve the throughput).
+  bool bounds_checks = false;
 };
 
 struct RenderResult {
