@@ -786,7 +786,7 @@ FailureOr<spv::Function *> Emitter::specialize(CallableOp callable, CallOp call)
   spv::Block *entryBlock = nullptr;
   std::vector<std::vector<spv::Decoration>> precisions(parameters.size());
   std::string name = callable.getSymName().str();
-  // spv::Builder reads a name for every parameter.
+  // Parameter names, for the disassembly.
   std::vector<std::string> parameterNames;
   for (size_t i = 0; i < parameters.size(); ++i)
     parameterNames.push_back("p" + std::to_string(i));

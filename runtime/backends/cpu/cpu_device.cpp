@@ -1,6 +1,7 @@
 //===- cpu_device.cpp - resources, streams and dispatches -----------------===//
 
 #include "cpu_device.h"
+#include "../common/messages.h"
 
 #include "luisa/runtime/error.h"
 
@@ -13,6 +14,10 @@
 #include <new>
 
 namespace luisa::compute::cpu {
+
+using backend::range_text;
+using backend::size_text;
+using backend::storage_matches;
 
 using luisa::cpu::ArgumentInfo;
 namespace abi = luisa::cpu;
@@ -36,11 +41,6 @@ std::byte *allocate_zeroed(size_t bytes) {
 void free_aligned(std::byte *data) {
   if (data)
     ::operator delete(data, kAllocationAlignment);
-}
-
-std::string range_text(size_t offset, size_t size) {
-  return "[" + std::to_string(offset) + ", " + std::to_string(offset + size) +
-         ")";
 }
 
 const char *kind_name(ArgumentInfo::Kind kind) {
@@ -451,12 +451,6 @@ struct ArgumentBuffer {
   ArgumentBuffer &operator=(const ArgumentBuffer &) = delete;
   std::byte *data;
 };
-
-bool storage_matches(PixelStorage storage, unsigned pixel_kind) {
-  bool float_only = storage >= PixelStorage::HALF1;
-  bool int_only = storage >= PixelStorage::INT1 && storage <= PixelStorage::INT4;
-  return pixel_kind == 0 ? !int_only : !float_only;
-}
 
 } // namespace
 

@@ -1,6 +1,7 @@
 //===- opencl_device.cpp - devices, resources, streams and dispatches -----===//
 
 #include "opencl_device.h"
+#include "../common/messages.h"
 
 #include "../common/bounds_record.h"
 
@@ -15,6 +16,10 @@
 #include <utility>
 
 namespace luisa::compute::opencl {
+
+using backend::range_text;
+using backend::size_text;
+using backend::storage_matches;
 
 //===----------------------------------------------------------------------===//
 // Errors
@@ -150,11 +155,6 @@ std::string device_list(const std::vector<DeviceEntry> &devices) {
   return list;
 }
 
-std::string range_text(size_t offset, size_t size) {
-  return "[" + std::to_string(offset) + ", " + std::to_string(offset + size) +
-         ")";
-}
-
 const char *kind_name(OclArgument::Kind kind) {
   switch (kind) {
   case OclArgument::Kind::Value:
@@ -167,17 +167,6 @@ const char *kind_name(OclArgument::Kind kind) {
     return "a volume";
   }
   return "an argument";
-}
-
-bool storage_matches(PixelStorage storage, unsigned pixel_kind) {
-  bool float_only = storage >= PixelStorage::HALF1;
-  bool int_only = storage >= PixelStorage::INT1 && storage <= PixelStorage::INT4;
-  return pixel_kind == 0 ? !int_only : !float_only;
-}
-
-std::string size_text(std::array<uint32_t, 3> size) {
-  return "(" + std::to_string(size[0]) + ", " + std::to_string(size[1]) + ", " +
-         std::to_string(size[2]) + ")";
 }
 
 } // namespace
