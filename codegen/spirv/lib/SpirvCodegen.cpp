@@ -106,6 +106,8 @@ struct FunctionState {
   /// The innermost breakable constructs: true for a loop, false a switch.
   llvm::SmallVector<bool> breakables;
   spv::Id returnType = 0;
+  /// The kernel's entry point (its returns flush the bounds-check state).
+  bool isKernel = false;
 };
 
 /// What one kernel's entry point and its callees share.
@@ -115,6 +117,13 @@ struct KernelState {
   spv::Id dispatchSizeVar = 0;
   /// With bounds checks: the error record (a runtime array of uint).
   spv::Id errorsVar = 0;
+  /// With bounds checks: this invocation's errors so far, in Private
+  /// variables: whether there was one, how many, and the first one's
+  /// argument, kind, site, coordinate and extent. Accesses update them
+  /// without branching; the kernel's exits write them to the record.
+  spv::Id errorFlag = 0;
+  std::array<spv::Id, 10> errorFields{};
+
   std::array<uint32_t, 3> blockSize{1, 1, 1};
 };
 
@@ -232,9 +241,12 @@ private:
   spv::Id checkIndex(Operation *op, Value buffer, Value index);
   /// The same for a texel coordinate of an image or volume.
   spv::Id checkTexel(Operation *op, Value image, Value coord);
-  /// Counts an access out of range and describes it if it is the first.
-  void recordError(Operation *op, unsigned argument, uint32_t kind,
-                   std::array<spv::Id, 3> coordinate, std::array<spv::Id, 3> extent);
+  /// Notes an access out of range when `inRange` is false, without
+  /// branching: counted, and kept if it is this invocation's first.
+  void noteError(Operation *op, spv::Id inRange, unsigned argument, uint32_t kind,
+                 std::array<spv::Id, 3> coordinate, std::array<spv::Id, 3> extent);
+  /// At a kernel exit: the invocation's errors into the record.
+  void flushErrors();
   unsigned siteOf(Operation *op);
   /// Emits `access` (which defines its result) only when `inRange` is true
   /// or null; otherwise the result is `type`'s zero. Returns the result.
@@ -682,6 +694,20 @@ LogicalResult Emitter::emitKernel(KernelOp op, KernelInfo &info) {
     builder.addDecoration(kernelState.errorsVar, spv::DecorationBinding, int(binding));
     kernelState.interface.insert(kernelState.errorsVar);
     info.errorsBinding = binding++;
+    spv::Id uint = builder.makeUintType(32);
+    kernelState.errorFlag = builder.createVariable(spv::NoPrecision, spv::StorageClassPrivate,
+                                                   builder.makeBoolType(), "error_flag",
+                                                   builder.makeBoolConstant(false));
+    kernelState.interface.insert(kernelState.errorFlag);
+    static const char *fieldNames[] = {"error_count", "error_argument", "error_kind",
+                                       "error_site",  "error_x",        "error_y",
+                                       "error_z",     "error_width",    "error_height",
+                                       "error_depth"};
+    for (unsigned f = 0; f < 10; ++f) {
+      kernelState.errorFields[f] = builder.createVariable(
+          spv::NoPrecision, spv::StorageClassPrivate, uint, fieldNames[f], uintConstant(0));
+      kernelState.interface.insert(kernelState.errorFields[f]);
+    }
   }
 
   // The entry point.
@@ -690,6 +716,7 @@ LogicalResult Emitter::emitKernel(KernelOp op, KernelInfo &info) {
       spv::NoPrecision, builder.makeVoidType(), info.name.c_str(), {}, {}, {}, &entryBlock);
   states.push_back(std::make_unique<FunctionState>());
   FunctionState &fs = state();
+  fs.isKernel = true;
   for (auto [i, argument] : llvm::enumerate(entry.getArguments())) {
     Type type = argument.getType();
     auto member = [&](spv::Id memberType) {
@@ -729,8 +756,10 @@ LogicalResult Emitter::emitKernel(KernelOp op, KernelInfo &info) {
   }
   if (failed(emitBody(entry)))
     return failure();
-  if (!terminated())
+  if (!terminated()) {
+    flushErrors();
     builder.makeReturn(true);
+  }
   builder.leaveFunction();
   states.pop_back();
 
@@ -2079,61 +2108,71 @@ unsigned Emitter::siteOf(Operation *op) {
   return it->second;
 }
 
-void Emitter::recordError(Operation *op, unsigned argument, uint32_t kind,
-                          std::array<spv::Id, 3> coordinate, std::array<spv::Id, 3> extent) {
-  // One helper function per kernel (the record is the kernel's variable),
-  // so that each checked access adds only a compare and a call.
-  spv::Id uint = builder.makeUintType(32);
-  std::string key = "luisa_record_error." + kernel->kernel.getSymName().str();
-  spv::Function *helper = mathHelpers[key];
-  if (!helper) {
-    namespace abi = luisa::opencl;
-    spv::Block *saved = builder.getBuildPoint();
-    spv::Block *entry = nullptr;
-    std::vector<spv::Id> params(9, uint);
-    std::vector<const char *> names{"argument", "kind", "site", "x", "y", "z",
-                                    "width", "height", "depth"};
-    std::vector<std::vector<spv::Decoration>> precisions(params.size());
-    helper = builder.makeFunctionEntry(spv::NoPrecision, builder.makeVoidType(),
-                                       "luisa_record_error", params, names, precisions, &entry);
-    mathHelpers[key] = helper;
-    auto param = [&](int i) { return helper->getParamId(i); };
-    spv::Id bt = builder.makeBoolType();
-    spv::Id scope = uintConstant(spv::ScopeDevice);
-    spv::Id relaxed = uintConstant(spv::MemorySemanticsMaskNone);
-    auto slot = [&](uint32_t index) {
-      return accessChain(spv::StorageClassStorageBuffer, kernel->errorsVar,
-                         {uintConstant(0), uintConstant(index)});
-    };
-    // A 64-bit count in two words: the high one when the low one wraps.
-    spv::Id before = builder.createOp(spv::OpAtomicIAdd, uint,
-                                      {slot(abi::kErrorCount), scope, relaxed, uintConstant(1)});
-    {
-      spv::Builder::If wrapped(builder.createBinOp(spv::OpIEqual, bt, before, uintConstant(~0u)),
-                               spv::SelectionControlMaskNone, builder);
-      builder.createOp(spv::OpAtomicIAdd, uint,
-                       {slot(abi::kErrorCountHigh), scope, relaxed, uintConstant(1)});
-      wrapped.makeEndIf();
-    }
-    // The first to claim the record describes itself.
-    spv::Id claimed = builder.createOp(
-        spv::OpAtomicCompareExchange, uint,
-        {slot(abi::kErrorClaimed), scope, relaxed, relaxed, uintConstant(1), uintConstant(0)});
-    spv::Builder::If first(builder.createBinOp(spv::OpIEqual, bt, claimed, uintConstant(0)),
-                           spv::SelectionControlMaskNone, builder);
-    const uint32_t slots[] = {abi::kErrorArgument, abi::kErrorKind, abi::kErrorSite,
-                              abi::kErrorIndex,    abi::kErrorY,    abi::kErrorZ,
-                              abi::kErrorSize,     abi::kErrorHeight, abi::kErrorDepth};
-    for (int i = 0; i < 9; ++i)
-      builder.createStore(param(i), slot(slots[i]));
-    first.makeEndIf();
-    builder.makeReturn(false);
-    builder.leaveFunction();
-    builder.setBuildPoint(saved);
+void Emitter::noteError(Operation *op, spv::Id inRange, unsigned argument, uint32_t kind,
+                        std::array<spv::Id, 3> coordinate, std::array<spv::Id, 3> extent) {
+  spv::Id uint = builder.makeUintType(32), bt = builder.makeBoolType();
+  spv::Id bad = builder.createUnaryOp(spv::OpLogicalNot, bt, inRange);
+  spv::Id flag = builder.createLoad(kernel->errorFlag, spv::NoPrecision);
+  spv::Id first = builder.createBinOp(spv::OpLogicalAnd, bt, bad,
+                                      builder.createUnaryOp(spv::OpLogicalNot, bt, flag));
+  const std::array<spv::Id, 9> fresh{uintConstant(argument), uintConstant(kind),
+                                     uintConstant(siteOf(op)), coordinate[0], coordinate[1],
+                                     coordinate[2], extent[0], extent[1], extent[2]};
+  for (unsigned f = 0; f < 9; ++f) {
+    spv::Id var = kernel->errorFields[f + 1];
+    builder.createStore(builder.createTriOp(spv::OpSelect, uint, first, fresh[f],
+                                            builder.createLoad(var, spv::NoPrecision)),
+                        var);
   }
-  builder.createFunctionCall(helper, {uintConstant(argument), uintConstant(kind),
-                                      uintConstant(siteOf(op)), coordinate[0], coordinate[1],
-                                      coordinate[2], extent[0], extent[1], extent[2]});
+  spv::Id count = kernel->errorFields[0];
+  builder.createStore(builder.createBinOp(spv::OpIAdd, uint,
+                                          builder.createLoad(count, spv::NoPrecision),
+                                          builder.createTriOp(spv::OpSelect, uint, bad,
+                                                              uintConstant(1), uintConstant(0))),
+                      count);
+  builder.createStore(builder.createBinOp(spv::OpLogicalOr, bt, flag, bad), kernel->errorFlag);
+}
+
+void Emitter::flushErrors() {
+  if (!kernel || !kernel->errorsVar)
+    return;
+  namespace abi = luisa::opencl;
+  spv::Id uint = builder.makeUintType(32), bt = builder.makeBoolType();
+  spv::Id scope = uintConstant(spv::ScopeDevice);
+  spv::Id relaxed = uintConstant(spv::MemorySemanticsMaskNone);
+  auto slot = [&](uint32_t index) {
+    return accessChain(spv::StorageClassStorageBuffer, kernel->errorsVar,
+                       {uintConstant(0), uintConstant(index)});
+  };
+  auto field = [&](unsigned f) { return builder.createLoad(kernel->errorFields[f], spv::NoPrecision); };
+  spv::Builder::If any(builder.createLoad(kernel->errorFlag, spv::NoPrecision),
+                       spv::SelectionControlMaskNone, builder);
+  // The count is 64 bits in two words: a carry when the low one wraps.
+  spv::Id count = field(0);
+  spv::Id before = builder.createOp(spv::OpAtomicIAdd, uint,
+                                    {slot(abi::kErrorCount), scope, relaxed, count});
+  {
+    spv::Id wrapped = builder.createBinOp(spv::OpULessThan, bt,
+                                          builder.createBinOp(spv::OpIAdd, uint, before, count),
+                                          before);
+    spv::Builder::If carry(wrapped, spv::SelectionControlMaskNone, builder);
+    builder.createOp(spv::OpAtomicIAdd, uint,
+                     {slot(abi::kErrorCountHigh), scope, relaxed, uintConstant(1)});
+    carry.makeEndIf();
+  }
+  // The first invocation to claim the record describes its first error.
+  spv::Id claimed = builder.createOp(
+      spv::OpAtomicCompareExchange, uint,
+      {slot(abi::kErrorClaimed), scope, relaxed, relaxed, uintConstant(1), uintConstant(0)});
+  spv::Builder::If first(builder.createBinOp(spv::OpIEqual, bt, claimed, uintConstant(0)),
+                         spv::SelectionControlMaskNone, builder);
+  const uint32_t slots[] = {abi::kErrorArgument, abi::kErrorKind, abi::kErrorSite,
+                            abi::kErrorIndex,    abi::kErrorY,    abi::kErrorZ,
+                            abi::kErrorSize,     abi::kErrorHeight, abi::kErrorDepth};
+  for (unsigned f = 0; f < 9; ++f)
+    builder.createStore(field(f + 1), slot(slots[f]));
+  first.makeEndIf();
+  any.makeEndIf();
 }
 
 spv::Id Emitter::checkIndex(Operation *op, Value buffer, Value index) {
@@ -2142,12 +2181,9 @@ spv::Id Emitter::checkIndex(Operation *op, Value buffer, Value index) {
   const Resource &r = state().resources[buffer];
   spv::Id bt = builder.makeBoolType();
   spv::Id inRange = builder.createBinOp(spv::OpULessThan, bt, value(index), r.size);
-  spv::Builder::If outside(builder.createUnaryOp(spv::OpLogicalNot, bt, inRange),
-                           spv::SelectionControlMaskNone, builder);
-  recordError(op, r.argument, luisa::opencl::kErrorKindBuffer,
-              {value(index), uintConstant(0), uintConstant(0)},
-              {r.size, uintConstant(0), uintConstant(0)});
-  outside.makeEndIf();
+  noteError(op, inRange, r.argument, luisa::opencl::kErrorKindBuffer,
+            {value(index), uintConstant(0), uintConstant(0)},
+            {r.size, uintConstant(0), uintConstant(0)});
   return inRange;
 }
 
@@ -2167,10 +2203,7 @@ spv::Id Emitter::checkTexel(Operation *op, Value image, Value coord) {
   for (unsigned d = 0; d < (volume ? 3u : 2u); ++d)
     inRange = builder.createBinOp(spv::OpLogicalAnd, bt, inRange,
                                   builder.createBinOp(spv::OpULessThan, bt, c[d], e[d]));
-  spv::Builder::If outside(builder.createUnaryOp(spv::OpLogicalNot, bt, inRange),
-                           spv::SelectionControlMaskNone, builder);
-  recordError(op, r.argument, luisa::opencl::kErrorKindTexel, c, e);
-  outside.makeEndIf();
+  noteError(op, inRange, r.argument, luisa::opencl::kErrorKindTexel, c, e);
   return inRange;
 }
 
@@ -2708,6 +2741,8 @@ LogicalResult Emitter::emitLuisa(Operation &op) {
 LogicalResult Emitter::emitControlFlow(Operation &op) {
   return llvm::TypeSwitch<Operation *, LogicalResult>(&op)
       .Case([&](ReturnOp r) {
+        if (state().isKernel)
+          flushErrors();
         if (r.getNumOperands() == 0)
           builder.makeReturn(false);
         else

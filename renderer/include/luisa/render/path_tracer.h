@@ -44,8 +44,8 @@ struct RenderOptions {
   PixelFilter filter = PixelFilter::BOX;
   uint32_t seed = 0;
   /// Compile the render kernel with the backends' bounds checks (a
-  /// debugging aid: the kernel's accesses are tested, and on Vulkan the
-  /// checks halve the throughput).
+  /// debugging aid: its accesses are tested; on lavapipe they cost a fifth
+  /// of the throughput).
   bool bounds_checks = false;
 };
 
