@@ -8,12 +8,14 @@
 
 #pragma once
 
+#include "luisa/runtime/rhi/command.h"
 #include "luisa/runtime/rhi/pixel.h"
 
 #include <array>
 #include <cstddef>
 #include <cstdint>
 #include <string>
+#include <utility>
 
 namespace luisa::compute::backend {
 
@@ -34,6 +36,37 @@ namespace luisa::compute::backend {
   bool float_only = storage >= PixelStorage::HALF1;
   bool int_only = storage >= PixelStorage::INT1 && storage <= PixelStorage::INT4;
   return pixel_kind == 0 ? !int_only : !float_only;
+}
+
+/// The checks every backend makes of a buffer argument: the buffer exists
+/// (`buffer_bytes` null: destroyed), has the kernel's element stride, and
+/// the view lies inside it. `fail(message)` gives the exception to throw.
+template <typename Fail>
+void check_buffer_view(const ShaderDispatchCommand::Argument &arg, const size_t *buffer_bytes,
+                       size_t expected_stride, const Fail &fail) {
+  if (!buffer_bytes)
+    throw fail("is a buffer that was destroyed");
+  if (arg.stride != expected_stride)
+    throw fail("has elements of " + std::to_string(arg.stride) + " bytes, the kernel's have " +
+               std::to_string(expected_stride));
+  if (arg.offset > *buffer_bytes || arg.size > *buffer_bytes - arg.offset)
+    throw fail("views bytes " + range_text(arg.offset, arg.size) + " of a buffer of " +
+               std::to_string(*buffer_bytes));
+}
+
+/// A view as (first element, element count), for backends whose kernels
+/// take element indices (OpenCL, Vulkan): whole elements, below 2^32.
+template <typename Fail>
+std::pair<size_t, size_t> element_view(const ShaderDispatchCommand::Argument &arg,
+                                       const char *api, const Fail &fail) {
+  if (arg.stride == 0 || arg.offset % arg.stride || arg.size % arg.stride)
+    throw fail("views bytes " + range_text(arg.offset, arg.size) + ", not whole elements of " +
+               std::to_string(arg.stride) + " bytes");
+  size_t first = arg.offset / arg.stride, count = arg.size / arg.stride;
+  if (first + count > UINT32_MAX)
+    throw fail("views elements " + range_text(first, count) + ", beyond the 2^32 elements " +
+               api + " kernels index");
+  return {first, count};
 }
 
 } // namespace luisa::compute::backend

@@ -495,15 +495,8 @@ CpuDevice::prepare_dispatch(ShaderDispatchCommand &command) {
       if (arg.tag != ShaderDispatchCommand::Argument::Tag::BUFFER)
         throw fail(i, "must be a buffer");
       std::shared_ptr<CpuBuffer> b = _buffers.find(arg.handle);
-      if (!b)
-        throw fail(i, "is a buffer that was destroyed");
-      if (arg.stride != expected.elementStride)
-        throw fail(i, "has elements of " + std::to_string(arg.stride) +
-                          " bytes, the kernel's have " +
-                          std::to_string(expected.elementStride));
-      if (arg.offset > b->size_bytes || arg.size > b->size_bytes - arg.offset)
-        throw fail(i, "views bytes " + range_text(arg.offset, arg.size) +
-                          " of a buffer of " + std::to_string(b->size_bytes));
+      backend::check_buffer_view(arg, b ? &b->size_bytes : nullptr, expected.elementStride,
+                                 [&](const std::string &m) { return fail(i, m); });
       abi::BufferDescriptor descriptor{b->data + arg.offset,
                                        arg.stride ? arg.size / arg.stride : 0};
       std::memcpy(slot, &descriptor, sizeof(descriptor));

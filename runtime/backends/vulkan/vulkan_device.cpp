@@ -1753,22 +1753,10 @@ VulkanCommand VulkanDevice::prepare_dispatch(ShaderDispatchCommand &command,
       if (arg.tag != ShaderDispatchCommand::Argument::Tag::BUFFER)
         throw fail(i, "must be a buffer");
       std::shared_ptr<VulkanBuffer> b = _buffers.find(arg.handle);
-      if (!b)
-        throw fail(i, "is a buffer that was destroyed");
-      if (arg.stride != expected.element_stride)
-        throw fail(i, "has elements of " + std::to_string(arg.stride) +
-                          " bytes, the kernel's have " +
-                          std::to_string(expected.element_stride));
-      if (arg.offset > b->size_bytes || arg.size > b->size_bytes - arg.offset)
-        throw fail(i, "views bytes " + range_text(arg.offset, arg.size) +
-                          " of a buffer of " + std::to_string(b->size_bytes));
-      if (arg.stride == 0 || arg.offset % arg.stride || arg.size % arg.stride)
-        throw fail(i, "views bytes " + range_text(arg.offset, arg.size) +
-                          ", not whole elements of " + std::to_string(arg.stride) + " bytes");
-      size_t first = arg.offset / arg.stride, count = arg.size / arg.stride;
-      if (first + count > UINT32_MAX)
-        throw fail(i, "views elements " + range_text(first, count) +
-                          ", beyond the 2^32 elements Vulkan kernels index");
+      auto failure = [&](const std::string &m) { return fail(i, m); };
+      backend::check_buffer_view(arg, b ? &b->size_bytes : nullptr, expected.element_stride,
+                                 failure);
+      auto [first, count] = backend::element_view(arg, "Vulkan", failure);
       if (b->allocated_bytes > limits.maxStorageBufferRange)
         throw fail(i, "is a buffer of " + std::to_string(b->size_bytes) +
                           " bytes, more than the " +
