@@ -21,6 +21,7 @@ add_executable(luisa-runtime-unittests
   ShaderCacheTest.cpp
   ShaderCacheProcessTest.cpp
   CommandSchedulerTest.cpp
+  BoundsCheckTest.cpp
 )
 target_link_libraries(luisa-runtime-unittests PRIVATE
   LuisaDSL LuisaRuntime luisa_compile_options GTest::gtest_main)

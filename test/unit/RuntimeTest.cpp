@@ -78,30 +78,6 @@ TEST(Runtime, ZeroSizeDispatchNamesTheKernel) {
                {"kernel @" + shader.name(), "dispatch size (0, 1, 1) has no threads"});
 }
 
-TEST(Runtime, OutOfRangeAccessesAreReportedNotExecuted) {
-  Kernel1D kernel = [](BufferFloat small, BufferFloat big) {
-    UInt i = dispatch_id().x;
-    big.write(i, small.read(i) + 1.f);  // this line is named in the error
-  };
-  auto shader = cpu().compile(kernel);
-  Stream stream = cpu().create_stream();
-  Buffer<float> small = cpu().create_buffer<float>(10);
-  Buffer<float> big = cpu().create_buffer<float>(64);
-  std::string line = std::to_string(__LINE__ - 6);
-  expect_error(
-      [&] { stream << shader(small, big).dispatch(64) << synchronize(); },
-      {"kernel @" + shader.name(), "RuntimeTest.cpp:" + line,
-       "index 10 is out of bounds of argument #0 (a buffer) of 10 elements",
-       "(and 53 more)"});
-  // The in-range threads ran; the others read zero.
-  std::vector<float> got(64);
-  stream << big.copy_to(got.data()) << synchronize();
-  for (float v : got)
-    EXPECT_EQ(v, 1.f);
-  // The stream is usable after the error.
-  stream << shader(small, big).dispatch(10) << synchronize();
-}
-
 TEST(Runtime, DestroyedBuffersAreRejectedAtDispatch) {
   Kernel1D kernel = [](BufferFloat a, BufferFloat b) {
     b.write(dispatch_id().x, a.read(dispatch_id().x));
@@ -169,33 +145,12 @@ TEST(Runtime, InvalidShaderModulesAreErrors) {
                {"kernel @missing", "no such kernel"});
 }
 
-TEST(Runtime, ImagesCheckStorageAndCoordinates) {
+TEST(Runtime, ImagesCheckTheirStorage) {
+  // Coordinates out of range: BoundsCheckTest.cpp, on every backend.
   expect_error([&] { (void)cpu().create_image<float>(PixelStorage::INT4, 4, 4); },
                {"float images cannot use INT storage"});
   expect_error([&] { (void)cpu().create_image<int>(PixelStorage::FLOAT4, 4, 4); },
                {"integer images cannot use HALF or FLOAT storage"});
-  Kernel2D kernel = [](ImageFloat image) {
-    image.write(dispatch_id().xy() + make_uint2(2u), make_float4(1.f));
-  };
-  auto shader = cpu().compile(kernel);
-  Image<float> image = cpu().create_image<float>(PixelStorage::FLOAT4, 4, 4);
-  Stream stream = cpu().create_stream();
-  expect_error([&] { stream << shader(image).dispatch(4, 4) << synchronize(); },
-               {"kernel @" + shader.name(), "is outside argument #0 (an image) of 4 x 4"});
-}
-
-TEST(Runtime, BoundsChecksCanBeTurnedOff) {
-  Kernel1D kernel = [](BufferUInt b) { b.write(dispatch_id().x, 7u); };
-  ShaderOption option;
-  option.bounds_checks = false;
-  auto shader = cpu().compile(kernel, option);
-  Stream stream = cpu().create_stream();
-  Buffer<uint> buffer = cpu().create_buffer<uint>(256);
-  std::vector<uint> got(256);
-  stream << shader(buffer).dispatch(256) << buffer.copy_to(got.data())
-         << synchronize();
-  for (uint v : got)
-    ASSERT_EQ(v, 7u);
 }
 
 TEST(Runtime, CapturedResourcesAreBoundToEveryDispatch) {
@@ -375,16 +330,3 @@ TEST(Runtime, ObjectCodeIsKeptInTheShaderCache) {
   std::filesystem::remove_all(dir);
 }
 
-TEST(Runtime, OutOfRangeCapturedAccessesSaySo) {
-  Device &device = cpu();
-  Stream stream = device.create_stream();
-  Buffer<int> small = device.create_buffer<int>(4);
-  Kernel1D k = [&](BufferInt declared) {
-    declared.write(0u, 1);
-    small->write(dispatch_id().x, 7);
-  };
-  auto shader = device.compile(k);
-  Buffer<int> other = device.create_buffer<int>(1);
-  expect_error([&] { stream << shader(other).dispatch(8) << synchronize(); },
-               {"is out of bounds of argument #1 (a captured resource, a buffer) of 4 elements"});
-}
