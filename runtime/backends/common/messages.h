@@ -8,6 +8,9 @@
 
 #pragma once
 
+#include "resource_table.h"
+
+#include "luisa/runtime/error.h"
 #include "luisa/runtime/rhi/command.h"
 #include "luisa/runtime/rhi/pixel.h"
 
@@ -36,6 +39,31 @@ namespace luisa::compute::backend {
   bool float_only = storage >= PixelStorage::HALF1;
   bool int_only = storage >= PixelStorage::INT1 && storage <= PixelStorage::INT4;
   return pixel_kind == 0 ? !int_only : !float_only;
+}
+
+/// The resource of a copy command, or "<what>: the <noun> was destroyed or
+/// never created".
+template <typename T>
+[[nodiscard]] std::shared_ptr<T> find_or_throw(const ResourceTable<T> &table, uint64_t handle,
+                                               const char *what, const char *noun) {
+  std::shared_ptr<T> resource = table.find(handle);
+  if (!resource)
+    throw RuntimeError(std::string(what) + ": the " + noun + " was destroyed or never created");
+  return resource;
+}
+
+/// A copy's byte range must lie inside its buffer.
+inline void check_copy_range(size_t buffer_bytes, size_t offset, size_t size, const char *what) {
+  if (offset > buffer_bytes || size > buffer_bytes - offset)
+    throw RuntimeError(std::string(what) + " of bytes " + range_text(offset, size) +
+                       " exceeds the buffer's " + std::to_string(buffer_bytes) + " bytes");
+}
+
+/// An image copy moves the whole image.
+inline void check_texture_bytes(size_t texture_bytes, size_t size, const char *what) {
+  if (size != texture_bytes)
+    throw RuntimeError(std::string(what) + " of " + std::to_string(size) +
+                       " bytes, the image has " + std::to_string(texture_bytes));
 }
 
 /// The checks every backend makes of a buffer argument: the buffer exists

@@ -809,32 +809,16 @@ cl_event enqueue_marker(cl_command_queue queue, WaitList wait,
 
 OclStream::Enqueue OclDevice::prepare(Command &command) {
   auto buffer_or_throw = [&](uint64_t handle, const char *what) {
-    std::shared_ptr<OclBuffer> buffer = _buffers.find(handle);
-    if (!buffer)
-      throw RuntimeError(std::string(what) +
-                         ": the buffer was destroyed or never created");
-    return buffer;
+    return backend::find_or_throw(_buffers, handle, what, "buffer");
   };
-  auto check_range = [](const OclBuffer &buffer, size_t offset, size_t size,
-                        const char *what) {
-    if (offset > buffer.size_bytes || size > buffer.size_bytes - offset)
-      throw RuntimeError(std::string(what) + " of bytes " +
-                         range_text(offset, size) + " exceeds the buffer's " +
-                         std::to_string(buffer.size_bytes) + " bytes");
+  auto check_range = [](const OclBuffer &buffer, size_t offset, size_t size, const char *what) {
+    backend::check_copy_range(buffer.size_bytes, offset, size, what);
   };
-  auto check_texture_bytes = [](const OclTexture &texture, size_t size,
-                                const char *what) {
-    if (size != texture.size_bytes())
-      throw RuntimeError(std::string(what) + " of " + std::to_string(size) +
-                         " bytes, the image has " +
-                         std::to_string(texture.size_bytes()));
+  auto check_texture_bytes = [](const OclTexture &texture, size_t size, const char *what) {
+    backend::check_texture_bytes(texture.size_bytes(), size, what);
   };
   auto texture_or_throw = [&](uint64_t handle, const char *what) {
-    std::shared_ptr<OclTexture> texture = _textures.find(handle);
-    if (!texture)
-      throw RuntimeError(std::string(what) +
-                         ": the image was destroyed or never created");
-    return texture;
+    return backend::find_or_throw(_textures, handle, what, "image");
   };
 
   switch (command.tag()) {

@@ -1559,25 +1559,14 @@ struct VulkanDevice::ArgumentArena {
 VulkanCommand VulkanDevice::prepare(Command &command,
                                     const std::shared_ptr<ArgumentArena> &arena) {
   auto buffer_or_throw = [&](uint64_t handle, const char *what) {
-    std::shared_ptr<VulkanBuffer> buffer = _buffers.find(handle);
-    if (!buffer)
-      throw RuntimeError(std::string(what) + ": the buffer was destroyed or never created");
-    return buffer;
+    return backend::find_or_throw(_buffers, handle, what, "buffer");
   };
-  auto check_range = [](const VulkanBuffer &buffer, size_t offset, size_t size,
-                        const char *what) {
-    if (offset > buffer.size_bytes || size > buffer.size_bytes - offset)
-      throw RuntimeError(std::string(what) + " of bytes " + range_text(offset, size) +
-                         " exceeds the buffer's " + std::to_string(buffer.size_bytes) +
-                         " bytes");
+  auto check_range = [](const VulkanBuffer &buffer, size_t offset, size_t size, const char *what) {
+    backend::check_copy_range(buffer.size_bytes, offset, size, what);
   };
   auto texture_or_throw = [&](uint64_t handle, size_t size, const char *what) {
-    std::shared_ptr<VulkanTexture> texture = _textures.find(handle);
-    if (!texture)
-      throw RuntimeError(std::string(what) + ": the image was destroyed or never created");
-    if (size != texture->size_bytes())
-      throw RuntimeError(std::string(what) + " of " + std::to_string(size) +
-                         " bytes, the image has " + std::to_string(texture->size_bytes()));
+    auto texture = backend::find_or_throw(_textures, handle, what, "image");
+    backend::check_texture_bytes(texture->size_bytes(), size, what);
     return texture;
   };
   auto staging = [&](size_t bytes, VkBufferUsageFlags usage) {
