@@ -613,7 +613,7 @@ BufferCreationInfo OclDevice::create_buffer(size_t element_stride,
 }
 
 void OclDevice::destroy_buffer(uint64_t handle) noexcept {
-  // Released here, outside the table's lock (a stream drains its queue).
+  // Released here, outside the table's lock.
   _buffers.take(handle);
 }
 
@@ -640,7 +640,7 @@ ResourceCreationInfo OclDevice::create_texture(PixelStorage storage,
 }
 
 void OclDevice::destroy_texture(uint64_t handle) noexcept {
-  // Released here, outside the table's lock (a stream drains its queue).
+  // Released here, outside the table's lock.
   _textures.take(handle);
 }
 
@@ -657,7 +657,7 @@ void OclDevice::destroy_stream(uint64_t handle) noexcept {
 }
 
 void OclDevice::destroy_shader(uint64_t handle) noexcept {
-  // Released here, outside the table's lock (a stream drains its queue).
+  // Released here, outside the table's lock.
   _shaders.take(handle);
 }
 

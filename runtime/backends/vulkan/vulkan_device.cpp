@@ -1307,7 +1307,7 @@ BufferCreationInfo VulkanDevice::create_buffer(size_t element_stride, size_t ele
 }
 
 void VulkanDevice::destroy_buffer(uint64_t handle) noexcept {
-  // Released here, outside the table's lock (a stream drains its queue).
+  // Released here, outside the table's lock.
   _buffers.take(handle);
 }
 
@@ -1431,7 +1431,7 @@ ResourceCreationInfo VulkanDevice::create_texture(PixelStorage storage, uint32_t
 }
 
 void VulkanDevice::destroy_texture(uint64_t handle) noexcept {
-  // Released here, outside the table's lock (a stream drains its queue).
+  // Released here, outside the table's lock.
   _textures.take(handle);
 }
 
@@ -1449,7 +1449,7 @@ void VulkanDevice::destroy_stream(uint64_t handle) noexcept {
 }
 
 void VulkanDevice::destroy_shader(uint64_t handle) noexcept {
-  // Released here, outside the table's lock (a stream drains its queue).
+  // Released here, outside the table's lock.
   _shaders.take(handle);
 }
 
@@ -1484,7 +1484,7 @@ ResourceCreationInfo VulkanDevice::create_event() {
 }
 
 void VulkanDevice::destroy_event(uint64_t handle) noexcept {
-  // Released here, outside the table's lock (a stream drains its queue).
+  // Released here, outside the table's lock.
   _events.take(handle);
 }
 
