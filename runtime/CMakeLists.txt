@@ -26,6 +26,16 @@ target_link_libraries(LuisaBackendCommon
   PUBLIC LuisaRuntimeCore LuisaIR LuisaPasses
   PRIVATE luisa_compile_options)
 
+# The host-built two-level BVH that backends without Embree flatten into one
+# buffer and traverse in a kernel (plain C++ and oneTBB, no MLIR). No fused
+# multiply-adds: its traversal is the reference the kernels match bit for bit.
+add_library(LuisaHostBvh backends/common/host_bvh.cpp)
+target_include_directories(LuisaHostBvh PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/backends/common)
+target_compile_options(LuisaHostBvh PRIVATE $<$<CXX_COMPILER_ID:Clang,GNU>:-ffp-contract=off>)
+target_link_libraries(LuisaHostBvh
+  PUBLIC LuisaCore
+  PRIVATE TBB::tbb luisa_compile_options)
+
 add_library(LuisaBackendCPU
   backends/cpu/cpu_compiler.cpp
   backends/cpu/cpu_device.cpp

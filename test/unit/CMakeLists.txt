@@ -60,3 +60,9 @@ if(TARGET LuisaBackendVulkan)
     # backend puts Mesa's shader cache under it (LUISA_CACHE_DIR/mesa).
     ENVIRONMENT "LUISA_CACHE_DIR=${CMAKE_BINARY_DIR}/luisa-cache")
 endif()
+
+# The host BVH builder and its reference traversal.
+add_executable(luisa-bvh-unittests HostBvhTest.cpp)
+target_link_libraries(luisa-bvh-unittests PRIVATE
+  LuisaHostBvh luisa_compile_options GTest::gtest_main GTest::gmock)
+gtest_discover_tests(luisa-bvh-unittests PROPERTIES LABELS unit)
