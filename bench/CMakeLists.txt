@@ -17,3 +17,10 @@ target_link_libraries(luisa-bench-passes PRIVATE
 add_executable(luisa-bench-scheduling scheduling.cpp)
 target_link_libraries(luisa-bench-scheduling PRIVATE
   LuisaDSL LuisaRuntime luisa_compile_options benchmark::benchmark)
+
+# Mrays/s of accel queries on each backend beside Embree on the same rays.
+find_package(embree 3 REQUIRED CONFIG)
+add_executable(luisa-bench-rays raytracing.cpp)
+target_link_libraries(luisa-bench-rays PRIVATE
+  LuisaDSL LuisaRuntime luisa_compile_options embree TBB::tbb)
+target_compile_options(luisa-bench-rays PRIVATE -O3)

@@ -11,6 +11,7 @@ add_library(LuisaPasses
   lib/ScopeNarrowing.cpp
   lib/Pipelines.cpp
   lib/Devirtualize.cpp
+  lib/LowerRayQueries.cpp
 )
 add_dependencies(LuisaPasses LuisaPassesIncGen)
 target_include_directories(LuisaPasses PUBLIC

@@ -36,14 +36,28 @@ target_link_libraries(LuisaHostBvh
   PUBLIC LuisaCore
   PRIVATE TBB::tbb luisa_compile_options)
 
+# Meshes and accels for the backends that trace rays in the kernel (OpenCL,
+# Vulkan): host builds and the traversal library, recorded with the DSL.
+add_library(LuisaHostGeometry
+  backends/common/accel_traversal.cpp
+  backends/common/host_geometry.cpp
+)
+target_link_libraries(LuisaHostGeometry
+  PUBLIC LuisaRuntimeCore LuisaHostBvh
+  PRIVATE LuisaDSL LuisaIR LuisaPasses luisa_compile_options)
+
+# Embree 3 traces the CPU backend's rays (robust mode).
+find_package(embree 3 REQUIRED CONFIG)
 add_library(LuisaBackendCPU
+  backends/cpu/cpu_accel.cpp
   backends/cpu/cpu_compiler.cpp
   backends/cpu/cpu_device.cpp
   backends/cpu/cpu_kernel_runtime.cpp
 )
 target_link_libraries(LuisaBackendCPU
   PUBLIC LuisaRuntimeCore
-  PRIVATE LuisaBackendCommon LuisaCodegenCPU LuisaIR TBB::tbb Boost::context luisa_compile_options)
+  PRIVATE LuisaBackendCommon LuisaCodegenCPU LuisaIR TBB::tbb Boost::context embree
+          luisa_compile_options)
 
 add_library(LuisaRuntime src/context.cpp)
 target_compile_definitions(LuisaRuntime PRIVATE LUISA_BACKEND_CPU)
@@ -61,7 +75,8 @@ if(OpenCL_FOUND AND TARGET LuisaCodegenOpenCL)
   )
   target_link_libraries(LuisaBackendOpenCL
     PUBLIC LuisaRuntimeCore OpenCL::OpenCL
-    PRIVATE LuisaBackendCommon LuisaCodegenOpenCL LuisaPasses LuisaIR luisa_compile_options)
+    PRIVATE LuisaBackendCommon LuisaHostGeometry LuisaCodegenOpenCL LuisaPasses LuisaIR
+            luisa_compile_options)
   target_compile_definitions(LuisaRuntime PRIVATE LUISA_BACKEND_OPENCL)
   target_link_libraries(LuisaRuntime PUBLIC LuisaBackendOpenCL)
   message(STATUS "OpenCL backend: on (OpenCL ${OpenCL_VERSION_STRING})")
@@ -85,7 +100,7 @@ if(Vulkan_FOUND AND (TARGET LuisaCodegenSpirv OR LUISA_VULKAN_WITHOUT_CODEGEN))
   if(TARGET LuisaCodegenSpirv)
     target_sources(LuisaBackendVulkan PRIVATE backends/vulkan/vulkan_compiler.cpp)
     target_link_libraries(LuisaBackendVulkan
-      PRIVATE LuisaBackendCommon LuisaCodegenSpirv LuisaPasses LuisaIR)
+      PRIVATE LuisaBackendCommon LuisaHostGeometry LuisaCodegenSpirv LuisaPasses LuisaIR)
     message(STATUS "Vulkan backend: on (Vulkan ${Vulkan_VERSION})")
   else()
     target_compile_definitions(LuisaBackendVulkan PRIVATE LUISA_VULKAN_NO_CODEGEN)

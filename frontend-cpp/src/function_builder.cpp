@@ -612,11 +612,11 @@ const Expression *FunctionBuilder::literal(const Type *type, const void *data) {
 }
 
 const Expression *FunctionBuilder::local(const Type *type,
-                                         const Expression *init) {
+                                         const Expression *init, bool uninitialized) {
   Impl &f = *_impl;
   mlir::Value value = init ? f.read(init) : mlir::Value();
   auto var = init ? f.create<ir::VarOp>(value)
-                  : f.create<ir::VarOp>(f.mlir_type(type));
+                  : f.create<ir::VarOp>(f.mlir_type(type), uninitialized);
   return f.make_expression(var.getResult(), type, true);
 }
 
@@ -1255,6 +1255,21 @@ const Expression *FunctionBuilder::call(const Type *type, CallOp op,
   case CallOp::IMAGE_SIZE:
     result = f.create<ir::ImageSizeOp>(f.mlir_type(type), args[0]);
     break;
+  case CallOp::TRACE_CLOSEST: {
+    auto trace = f.create<ir::TraceClosestOp>(args[0], args[1], args[2], args[3],
+                                              args[4], args[5]);
+    mlir::Value members[] = {trace.getInstance(), trace.getPrimitive(),
+                             trace.getBarycentrics(), trace.getDistance()};
+    result = f.create<ir::MakeOp>(f.mlir_type(type), members);
+    break;
+  }
+  case CallOp::TRACE_ANY:
+    result = f.create<ir::TraceAnyOp>(args[0], args[1], args[2], args[3], args[4],
+                                      args[5]);
+    break;
+  case CallOp::INSTANCE_TRANSFORM:
+    result = f.create<ir::InstanceTransformOp>(args[0], args[1]);
+    break;
   case CallOp::ASSUME:
     f.create<ir::AssumeOp>(args[0], mlir::StringAttr());
     return nullptr;
@@ -1318,7 +1333,7 @@ const Expression *FunctionBuilder::capture(const Type *type,
                                            SourceLocation location) {
   Impl &f = *_impl;
   if (!type->is_resource())
-    fail(location, "only buffers, images and volumes can be captured, "
+    fail(location, "only buffers, images, volumes and accels can be captured, "
                           "not " + type->description());
   if (resource.handle == invalid_resource_handle)
     fail(location, "@" + f.name + " captures a " +

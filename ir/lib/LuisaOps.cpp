@@ -862,6 +862,8 @@ LogicalResult VarOp::verify() {
     return emitOpError() << "initial value of type " << getInit().getType()
                          << " does not match the variable type "
                          << type.getPointee();
+  if (getInit() && getUninitialized())
+    return emitOpError() << "has an initial value and is marked uninitialized";
   return success();
 }
 

@@ -40,17 +40,11 @@ struct DeviceEmitter {
   float cdf;
 };
 
-struct DeviceHit {
-  float t;
-  luisa::uint triangle;
-};
-
 } // namespace
 
 LUISA_STRUCT(DeviceTriangle, p0, e1, e2, emission, material) {};
 LUISA_STRUCT(DeviceMaterial, albedo, model) {};
 LUISA_STRUCT(DeviceEmitter, p0, e1, e2, emission, cdf) {};
-LUISA_STRUCT(DeviceHit, t, triangle) {};
 
 namespace luisa::render {
 
@@ -174,6 +168,10 @@ struct PathTracer::Impl {
   Device &device;
   RenderOptions options;
   Buffer<DeviceTriangle> triangles;
+  Buffer<float3> vertices;
+  Buffer<Triangle> indices;
+  Mesh mesh;
+  Accel accel;
   Buffer<DeviceMaterial> materials;
   Buffer<DeviceEmitter> emitters;
   Buffer<float4> sum;
@@ -226,10 +224,26 @@ PathTracer::Impl::Impl(Device &d, const Scene &scene, RenderOptions o)
   sum = device.create_buffer<float4>(pixels);
   sum_of_squares = device.create_buffer<float4>(pixels);
   nonfinite = device.create_buffer<uint>(1);
+  // The geometry for intersection: three vertices per triangle, in scene
+  // order, so that a hit's primitive index is the scene triangle's.
+  std::vector<float3> host_vertices;
+  std::vector<Triangle> host_indices;
+  for (const SceneTriangle &t : scene.triangles) {
+    uint32_t base = static_cast<uint32_t>(host_vertices.size());
+    host_vertices.insert(host_vertices.end(), {t.p0, t.p1, t.p2});
+    host_indices.push_back({base, base + 1, base + 2});
+  }
+  vertices = device.create_buffer<float3>(host_vertices.size());
+  indices = device.create_buffer<Triangle>(host_indices.size());
+  mesh = device.create_mesh(vertices, indices);
+  accel = device.create_accel();
+  accel.emplace_back(mesh);
   Stream upload = device.create_stream();
   upload << triangles.copy_from(host_triangles.data())
          << materials.copy_from(host_materials.data())
-         << emitters.copy_from(host_emitters.data()) << synchronize();
+         << emitters.copy_from(host_emitters.data())
+         << vertices.copy_from(host_vertices.data()) << indices.copy_from(host_indices.data())
+         << mesh.build() << accel.build() << synchronize();
 
   // Only the material models the scene uses are compiled.
   Polymorphic<SurfaceModel> models{"SurfaceModel"};
@@ -245,14 +259,13 @@ PathTracer::Impl::Impl(Device &d, const Scene &scene, RenderOptions o)
                         std::to_string(models.size()) + ")" +
                         (used_tags.size() == 1 ? ", no dispatch" : ""));
   explanation.push_back("triangles: " + std::to_string(host_triangles.size()) +
-                        " (brute-force intersection), emitters: " +
+                        " (intersected through an accel), emitters: " +
                         std::to_string(host_emitters.size()));
   explanation.push_back("max depth " + std::to_string(o.max_depth) +
                         ", Russian roulette after " + std::to_string(o.rr_depth) +
                         ", " + (o.filter == PixelFilter::BOX ? "box" : "Gaussian") +
                         " filter");
 
-  const uint32_t triangle_count = static_cast<uint32_t>(host_triangles.size());
   const uint32_t emitter_count = static_cast<uint32_t>(host_emitters.size());
   const Camera camera = scene.camera;
   const float3 forward = normalize_host(camera.forward);
@@ -262,49 +275,6 @@ PathTracer::Impl::Impl(Device &d, const Scene &scene, RenderOptions o)
   const float aspect = float(o.resolution.x) / float(o.resolution.y);
 
   auto start = std::chrono::steady_clock::now();
-  // Two-sided Möller–Trumbore: whether `tri` is hit in (0, t_max), and where.
-  auto intersect = [&](const Var<DeviceTriangle> &tri, Expr<float3> origin,
-                       Expr<float3> direction, Expr<float> t_max, Float &t) {
-    Float3 p = cross(direction, tri.e2);
-    Float det = dot(tri.e1, p);
-    Float inv = 1.f / det;
-    Float3 s = origin - tri.p0;
-    Float u = dot(s, p) * inv;
-    Float3 q = cross(s, tri.e1);
-    Float v = dot(direction, q) * inv;
-    t = dot(tri.e2, q) * inv;
-    return abs(det) > 1e-12f & u >= 0.f & v >= 0.f & u + v <= 1.f & t > 0.f & t < t_max;
-  };
-  // The closest hit along a ray, t < 0 for none.
-  Callable closest_hit = [&](Float3 origin, Float3 direction) {
-    Var<DeviceHit> hit;
-    hit.t = -1.f;
-    Float best = std::numeric_limits<float>::infinity();
-    $for (i, 0u, triangle_count) {
-      Var<DeviceTriangle> tri = triangles->read(i);
-      Float t;
-      $if (intersect(tri, origin, direction, best, t)) {
-        best = t;
-        hit.t = t;
-        hit.triangle = i;
-      };
-    };
-    return hit;
-  };
-  // Whether anything lies on the ray before `distance`.
-  Callable occluded = [&](Float3 origin, Float3 direction, Float distance) {
-    Bool blocked = false;
-    $for (i, 0u, triangle_count) {
-      Var<DeviceTriangle> tri = triangles->read(i);
-      Float t;
-      $if (intersect(tri, origin, direction, distance, t)) {
-        blocked = true;
-        $break;
-      };
-    };
-    return blocked;
-  };
-
   Kernel2D render = [&](UInt sample_index) {
     UInt2 pixel = dispatch_id().xy();
     UInt pixel_index = pixel.y * o.resolution.x + pixel.x;
@@ -340,9 +310,9 @@ PathTracer::Impl::Impl(Device &d, const Scene &scene, RenderOptions o)
     // camera's for 0): its emission still counts after the last
     // interaction, where the path then ends.
     $for (depth, 0u, o.max_depth + 1u) {
-      Var<DeviceHit> hit = closest_hit(origin, direction);
-      $if (hit.t < 0.f) { $break; };
-      Var<DeviceTriangle> tri = triangles->read(hit.triangle);
+      Var<TriangleHit> hit = accel->intersect(make_ray(origin, direction));
+      $if (hit->miss()) { $break; };
+      Var<DeviceTriangle> tri = triangles->read(hit.primitive);
       Float3 ng = normalize(cross(tri.e1, tri.e2));
       Float cos_in = dot(ng, direction);
       Float3 position = origin + direction * hit.t;
@@ -385,7 +355,7 @@ PathTracer::Impl::Impl(Device &d, const Scene &scene, RenderOptions o)
         Float cos_light = -dot(normalize(cross(emitter.e1, emitter.e2)), wi);
         Float cos_surface = dot(normal, wi);
         $if (cos_light > 0.f & cos_surface > 0.f) {
-          $if (!occluded(shading_point, wi, distance * (1.f - 1e-4f))) {
+          $if (!accel->intersect_any(make_ray(shading_point, wi, 0.f, distance * (1.f - 1e-4f)))) {
             Float light_pdf = distance_squared / (cos_light * total_area);
             Float brdf_pdf = pdf(wi);
             Float weight = light_pdf * light_pdf /

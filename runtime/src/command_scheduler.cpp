@@ -73,6 +73,12 @@ void add_texture(std::vector<ResourceAccess> &accesses, uint64_t handle,
                       std::numeric_limits<uint64_t>::max(), write});
 }
 
+void add_geometry(std::vector<ResourceAccess> &accesses, uint64_t handle,
+                  bool write) {
+  accesses.push_back({ResourceAccess::Space::GEOMETRY, handle, 0,
+                      std::numeric_limits<uint64_t>::max(), write});
+}
+
 } // namespace
 
 void collect_accesses(const Command &command,
@@ -119,9 +125,25 @@ void collect_accesses(const Command &command,
       // every read and write a read would, and more.
       if (arg.tag == Tag::BUFFER)
         add_buffer(accesses, arg.handle, arg.offset, arg.size, writes);
+      else if (arg.tag == Tag::ACCEL)
+        add_geometry(accesses, arg.handle, false);
       else
         add_texture(accesses, arg.handle, writes);
     }
+    return;
+  }
+  case Command::Tag::MESH_BUILD: {
+    auto &c = static_cast<const MeshBuildCommand &>(command);
+    add_buffer(accesses, c.vertex_buffer(), c.vertex_offset(), c.vertex_size(), false);
+    add_buffer(accesses, c.triangle_buffer(), c.triangle_offset(), c.triangle_size(), false);
+    add_geometry(accesses, c.mesh(), true);
+    return;
+  }
+  case Command::Tag::ACCEL_BUILD: {
+    auto &c = static_cast<const AccelBuildCommand &>(command);
+    for (const AccelInstance &instance : c.instances())
+      add_geometry(accesses, instance.mesh, false);
+    add_geometry(accesses, c.accel(), true);
     return;
   }
   }

@@ -16,6 +16,8 @@ void encode_captures(ShaderDispatchCommand &command,
     if (capture.tag == CapturedResource::Tag::BUFFER)
       command.encode_buffer(capture.handle, capture.offset_bytes,
                             capture.size_bytes, capture.stride, true);
+    else if (capture.tag == CapturedResource::Tag::ACCEL)
+      command.encode_accel(capture.handle, true);
     else
       command.encode_texture(capture.handle, true);
   }

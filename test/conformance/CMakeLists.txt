@@ -14,12 +14,13 @@ add_executable(luisa-conformance
   integer.cpp
   math.cpp
   matrices.cpp
+  raytracing.cpp
   scheduling.cpp
   threads.cpp
   vectors.cpp
 )
 target_link_libraries(luisa-conformance PRIVATE
-  LuisaDSL LuisaRuntime luisa_compile_options GTest::gtest)
+  LuisaDSL LuisaRuntime luisa_compile_options GTest::gtest GTest::gmock)
 # The host references must round like the kernels: no contraction to FMA.
 target_compile_options(luisa-conformance PRIVATE -ffp-contract=off)
 

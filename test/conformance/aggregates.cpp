@@ -94,3 +94,29 @@ TEST_F(Conformance, StructsAndArraysInBuffers) {
     }
   }
 }
+
+// Each execution of a declaration yields a fresh variable: a local declared
+// in a loop body starts at zero in every iteration (and at its initializer
+// when it has one), whatever the previous iteration left in it.
+TEST_F(Conformance, LocalsStartFreshInEveryIteration) {
+  Kernel1D kernel = [](BufferVar<int> out) {
+    UInt i = dispatch_id().x;
+    Int sum = 0;
+    $for (k, 0u, 5u) {
+      ArrayVar<int, 4> a;
+      Int x;
+      Int y = 3;
+      sum += a[(i + k) % 4u] + x * 10 + y * 100;
+      a[(i + k) % 4u] = 7;
+      x = 9;
+      y = 11;
+      sum += a[(i + k) % 4u] - 7;
+    };
+    out.write(i, sum);
+  };
+  auto shader = device().compile(kernel);
+  Buffer<int> out = zeros<int>(64);
+  stream() << shader(out).dispatch(64);
+  for (int v : download(out))
+    EXPECT_EQ(v, 5 * 300);
+}

@@ -61,6 +61,32 @@ std::vector<uint32_t> layers_of(const std::vector<std::unique_ptr<Command>> &lis
 
 } // namespace
 
+TEST(CommandScheduler, GeometryBuildsFollowTheirInputsAndPrecedeTheirUsers) {
+  // Buffers 1 (vertices) and 2 (triangles) of mesh 10, buffers 3 and 4 of
+  // mesh 11, accel 20 over both; a dispatch reads the accel, another
+  // rewrites the vertices after the build.
+  char host[64];
+  auto build_mesh = [](uint64_t mesh, uint64_t vertices, uint64_t triangles) {
+    return std::make_unique<MeshBuildCommand>(mesh, AccelBuildRequest::PREFER_UPDATE, vertices, 0,
+                                              48, 16, triangles, 0, 12);
+  };
+  std::vector<AccelInstance> instances(2);
+  instances[0].mesh = 10;
+  instances[1].mesh = 11;
+  auto trace = std::make_unique<ShaderDispatchCommand>(1, "trace");
+  trace->encode_accel(20);
+  std::vector<std::unique_ptr<Command>> list;
+  list.push_back(upload(1, 0, 48, host));
+  list.push_back(build_mesh(10, 1, 2));
+  list.push_back(build_mesh(11, 3, 4));
+  list.push_back(std::make_unique<AccelBuildCommand>(20, AccelBuildRequest::PREFER_UPDATE, instances));
+  list.push_back(std::move(trace));
+  list.push_back(dispatch(5, 0, 1, 0, 48));
+  // The snapshot of buffer 1 is taken before the dispatch rewrites it; the
+  // accel waits for both meshes; the trace for the accel.
+  EXPECT_EQ(layers_of(list), (std::vector<uint32_t>{0, 1, 0, 2, 3, 2}));
+}
+
 TEST(CommandScheduler, DisjointRangesOfOneBufferShareALayer) {
   std::vector<char> host(4096);
   std::vector<std::unique_ptr<Command>> list;

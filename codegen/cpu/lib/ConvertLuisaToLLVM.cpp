@@ -365,6 +365,8 @@ private:
       Value ref = castTo(b, loc, address, var.getType());
       if (Value init = var.getInit()) {
         b.create<StoreOp>(loc, init, ref);
+      } else if (var.getUninitialized()) {
+        // Undefined until written: nothing to store.
       } else if (isa<LLVM::LLVMStructType, LLVM::LLVMArrayType>(memory)) {
         Value zero = b.create<LLVM::ConstantOp>(loc, b.getI8Type(),
                                                 b.getI8IntegerAttr(0));
@@ -455,12 +457,70 @@ private:
       size.erase();
       return WalkResult::advance();
     }
+    if (isa<TraceClosestOp, TraceAnyOp>(op))
+      return lowerTrace(b, loc, op);
+    if (auto transform = dyn_cast<InstanceTransformOp>(op)) {
+      Type ptr = pointerType(context);
+      Value descriptor = castTo(b, loc, transform.getAccel(), ptr);
+      Type matrix = types.convertType(transform.getType());
+      Value slot = allocate(loc, matrix, 16);
+      auto type = LLVM::LLVMFunctionType::get(LLVM::LLVMVoidType::get(context),
+                                              {ptr, ptr, i32, ptr, ptr});
+      LLVM::LLVMFuncOp callee =
+          declareRuntimeFunction(module, abi::kInstanceTransformFunction, type);
+      b.create<LLVM::CallOp>(loc, callee,
+                             ValueRange{contextArg, descriptor, transform.getIndex(),
+                                        slot, siteString(b, loc)});
+      Value value = b.create<LLVM::LoadOp>(loc, matrix, slot, 16);
+      transform.replaceAllUsesWith(castTo(b, loc, value, transform.getType()));
+      transform.erase();
+      return WalkResult::advance();
+    }
     if (isa<BindlessBufferReadOp, BindlessBufferSizeOp, BindlessSampleOp,
-            BindlessReadOp, BindlessSizeOp, TraceClosestOp, TraceAnyOp,
-            InstanceTransformOp>(op)) {
+            BindlessReadOp, BindlessSizeOp>(op)) {
       op->emitOpError("is not supported by the CPU code generator yet");
       return WalkResult::interrupt();
     }
+    return WalkResult::advance();
+  }
+
+  /// trace_closest / trace_any: calls into the backend (Embree) with the ray
+  /// as scalars; the closest hit comes back in a stack slot.
+  WalkResult lowerTrace(OpBuilder &b, Location loc, Operation *op) {
+    Type i32 = b.getI32Type(), f32 = b.getF32Type(), ptr = pointerType(context);
+    Value descriptor = castTo(b, loc, op->getOperand(0), ptr);
+    SmallVector<Value, 10> args{descriptor};
+    for (unsigned operand : {1u, 2u})
+      for (int64_t i = 0; i < 3; ++i)
+        args.push_back(b.create<LLVM::ExtractElementOp>(
+            loc, op->getOperand(operand),
+            b.create<LLVM::ConstantOp>(loc, i32, b.getI32IntegerAttr(i))));
+    args.append({op->getOperand(3), op->getOperand(4), op->getOperand(5)});
+    SmallVector<Type, 11> params{ptr, f32, f32, f32, f32, f32, f32, f32, f32, i32};
+    if (auto any = dyn_cast<TraceAnyOp>(op)) {
+      auto type = LLVM::LLVMFunctionType::get(i32, params);
+      LLVM::LLVMFuncOp callee = declareRuntimeFunction(module, abi::kTraceAnyFunction, type);
+      Value hit = b.create<LLVM::CallOp>(loc, callee, args).getResult();
+      any.replaceAllUsesWith(b.create<LLVM::TruncOp>(loc, b.getI1Type(), hit).getResult());
+      any.erase();
+      return WalkResult::advance();
+    }
+    auto closest = cast<TraceClosestOp>(op);
+    Value slot = allocate(loc, LLVM::LLVMArrayType::get(i32, 5), 4);
+    args.push_back(slot);
+    params.push_back(ptr);
+    auto type = LLVM::LLVMFunctionType::get(LLVM::LLVMVoidType::get(context), params);
+    LLVM::LLVMFuncOp callee = declareRuntimeFunction(module, abi::kTraceClosestFunction, type);
+    b.create<LLVM::CallOp>(loc, callee, args);
+    auto field = [&](size_t offset, Type type) {
+      return b.create<LLVM::LoadOp>(loc, type, byteOffset(b, loc, slot, offset), 4).getResult();
+    };
+    closest.getInstance().replaceAllUsesWith(field(abi::kTraceHitInstanceOffset, i32));
+    closest.getPrimitive().replaceAllUsesWith(field(abi::kTraceHitPrimitiveOffset, i32));
+    closest.getBarycentrics().replaceAllUsesWith(
+        field(abi::kTraceHitUOffset, VectorType::get({2}, f32)));
+    closest.getDistance().replaceAllUsesWith(field(abi::kTraceHitTOffset, f32));
+    closest.erase();
     return WalkResult::advance();
   }
 

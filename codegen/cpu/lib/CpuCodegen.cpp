@@ -55,6 +55,9 @@ std::pair<uint64_t, uint64_t> descriptorLayout(ArgumentInfo::Kind kind) {
   case ArgumentInfo::Kind::Volume:
     return {sizeof(luisa::cpu::ImageDescriptor),
             alignof(luisa::cpu::ImageDescriptor)};
+  case ArgumentInfo::Kind::Accel:
+    return {sizeof(luisa::cpu::AccelDescriptor),
+            alignof(luisa::cpu::AccelDescriptor)};
   default:
     return {sizeof(void *), alignof(void *)};
   }

@@ -1125,6 +1125,8 @@ LogicalResult Emitter::emitLuisa(Operation &op) {
         if (v.getInit()) {
           line() << storageType(pointee) << " " << storage << " = "
                  << toStorage(pointee, name(v.getInit())) << ";";
+        } else if (v.getUninitialized()) {
+          line() << storageType(pointee) << " " << storage << ";";
         } else if (pointee.isIntOrFloat() || isVector(pointee)) {
           line() << storageType(pointee) << " " << storage << " = ("
                  << storageType(pointee) << ")(0);";

@@ -2502,12 +2502,15 @@ LogicalResult Emitter::emitLuisa(Operation &op) {
   return llvm::TypeSwitch<Operation *, LogicalResult>(&op)
       .Case([&](VarOp v) {
         Type pointee = cast<RefType>(v.getType()).getPointee();
+        // Function variables live at the function's entry; the value is
+        // stored where the op is, so that every execution (each iteration of
+        // a loop around it) starts afresh.
         spv::Id var = builder.createVariable(spv::NoPrecision, spv::StorageClassFunction,
-                                             regType(pointee), nullptr,
-                                             v.getInit() ? spv::NoResult
-                                                         : builder.makeNullConstant(regType(pointee)));
-        if (v.getInit())
-          builder.createStore(value(v.getInit()), var);
+                                             regType(pointee), nullptr);
+        if (!v.getUninitialized())
+          builder.createStore(v.getInit() ? value(v.getInit())
+                                          : builder.makeNullConstant(regType(pointee)),
+                              var);
         state().refs[v.getResult()] = {var, spv::StorageClassFunction, true};
         return success();
       })

@@ -23,7 +23,8 @@ mlir::DialectRegistry luisa_registry() {
 
 } // namespace
 
-PreparedShader::PreparedShader(const ShaderModule &module, const ShaderOption &option)
+PreparedShader::PreparedShader(const ShaderModule &module, const ShaderOption &option,
+                               const std::string *ray_query_library)
     : _context{luisa_registry(), mlir::MLIRContext::Threading::DISABLED},
       _handler{&_context, [this](mlir::Diagnostic &d) {
                  llvm::raw_string_ostream os(_diagnostics);
@@ -47,6 +48,17 @@ PreparedShader::PreparedShader(const ShaderModule &module, const ShaderOption &o
     _display_name += " (defined at " + file.getFilename().str() + ":" +
                      std::to_string(file.getLine()) + ")";
 
+  if (ray_query_library) {
+    llvm::SourceMgr library_sources;
+    library_sources.AddNewSourceBuffer(
+        llvm::MemoryBuffer::getMemBuffer(*ray_query_library, "accel_traversal",
+                                         /*RequiresNullTerminator=*/false),
+        llvm::SMLoc());
+    mlir::OwningOpRef<mlir::ModuleOp> library = luisa::ir::parseModule(library_sources, &_context);
+    std::string error;
+    if (!library || mlir::failed(luisa::ir::lowerRayQueries(*_module, *library, error)))
+      throw RuntimeError(where + ": cannot link the ray traversal: " + error + _diagnostics);
+  }
   std::vector<luisa::ir::TagSet> tag_sets;
   for (const ShaderTagSet &set : option.tag_sets)
     tag_sets.push_back({set.interface, std::vector<int64_t>(set.tags.begin(), set.tags.end())});

@@ -3,7 +3,9 @@
 // Backend-internal (it sees MLIR; the runtime's public headers do not):
 // parses a ShaderModule's bytecode into a context of its own, finds the
 // kernel, runs the IR pass pipeline the ShaderOption names (with the host's
-// tag sets) and reads the resource usage the pipeline annotated. Errors are
+// tag sets), for backends that trace rays in the kernel after lowering the
+// ray queries to the traversal library (accel_traversal.h), and reads the
+// resource usage the pipeline annotated. Errors are
 // RuntimeErrors that name the kernel and quote the IR diagnostics.
 //
 //===----------------------------------------------------------------------===//
@@ -25,7 +27,10 @@ namespace luisa::compute::backend {
 
 class PreparedShader {
 public:
-  PreparedShader(const ShaderModule &module, const ShaderOption &option);
+  /// With `ray_query_library` (MLIR bytecode, accel_traversal.h), ray
+  /// queries are lowered to calls of it before the pipeline runs.
+  PreparedShader(const ShaderModule &module, const ShaderOption &option,
+                 const std::string *ray_query_library = nullptr);
   PreparedShader(const PreparedShader &) = delete;
   PreparedShader &operator=(const PreparedShader &) = delete;
 

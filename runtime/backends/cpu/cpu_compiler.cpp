@@ -57,6 +57,9 @@ llvm::orc::SymbolMap runtime_symbols(llvm::orc::LLJIT &jit) {
   define(abi::kImageReadIntFunction, &luisa_cpu_image_read_int);
   define(abi::kImageWriteFloatFunction, &luisa_cpu_image_write_float);
   define(abi::kImageWriteIntFunction, &luisa_cpu_image_write_int);
+  define(abi::kTraceClosestFunction, &luisa_cpu_trace_closest);
+  define(abi::kTraceAnyFunction, &luisa_cpu_trace_any);
+  define(abi::kInstanceTransformFunction, &luisa_cpu_instance_transform);
   return symbols;
 }
 
@@ -64,13 +67,18 @@ llvm::orc::SymbolMap runtime_symbols(llvm::orc::LLJIT &jit) {
 } // namespace
 
 CpuDevice::CpuDevice()
-    : _disk_cache{std::make_unique<ShaderCache>(ShaderCache::default_directory() / "cpu")} {}
+    : _disk_cache{std::make_unique<ShaderCache>(ShaderCache::default_directory() / "cpu")},
+      _embree{create_embree_device()} {}
 
 CpuDevice::~CpuDevice() noexcept {
   // Streams first: their workers may still run kernels of the shaders; then
-  // the shaders release their code from the JIT.
+  // the shaders release their code from the JIT, and the geometry goes
+  // before its Embree device.
   _streams.clear();
   _shaders.clear();
+  _accels.clear();
+  _meshes.clear();
+  release_embree_device(_embree);
 }
 
 CpuShader::~CpuShader() {

@@ -417,6 +417,10 @@ std::function<void()> CpuDevice::prepare(Command &command) {
   }
   case Command::Tag::SHADER_DISPATCH:
     return prepare_dispatch(static_cast<ShaderDispatchCommand &>(command));
+  case Command::Tag::MESH_BUILD:
+    return prepare_mesh_build(static_cast<const MeshBuildCommand &>(command));
+  case Command::Tag::ACCEL_BUILD:
+    return prepare_accel_build(static_cast<const AccelBuildCommand &>(command));
   }
   throw RuntimeError("unknown command");
 }
@@ -460,6 +464,12 @@ CpuDevice::prepare_dispatch(ShaderDispatchCommand &command) {
 
   auto buffer = std::make_shared<ArgumentBuffer>(info.argumentBufferSize);
   std::vector<std::shared_ptr<void>> keep_alive;
+  struct AccelArgument {
+    size_t index;
+    uint64_t offset;
+    std::shared_ptr<CpuAccel> accel;
+  };
+  std::vector<AccelArgument> accels;
   for (size_t i = 0; i < arguments.size(); ++i) {
     const ShaderDispatchCommand::Argument &arg = arguments[i];
     const ArgumentInfo &expected = info.arguments[i];
@@ -508,6 +518,18 @@ CpuDevice::prepare_dispatch(ShaderDispatchCommand &command) {
       keep_alive.push_back(std::move(t));
       break;
     }
+    case ArgumentInfo::Kind::Accel: {
+      if (arg.tag != ShaderDispatchCommand::Argument::Tag::ACCEL)
+        throw fail(i, "must be an accel");
+      std::shared_ptr<CpuAccel> accel = _accels.find(arg.handle);
+      if (!accel)
+        throw fail(i, "is an accel that was destroyed");
+      // Filled when the dispatch runs: a build earlier in the list may
+      // replace the scene.
+      accels.push_back({i, expected.offset, accel});
+      keep_alive.push_back(std::move(accel));
+      break;
+    }
     default:
       throw fail(i, std::string("is ") + kind_name(expected.kind) +
                         ", which the cpu backend does not support yet");
@@ -531,7 +553,14 @@ CpuDevice::prepare_dispatch(ShaderDispatchCommand &command) {
   for (const ShaderDispatchCommand::Argument &arg : arguments)
     captured.push_back(arg.captured);
   return [shader, buffer, keep_alive = std::move(keep_alive), launch, blocks,
-          captured = std::move(captured)]() mutable {
+          captured = std::move(captured), accels = std::move(accels)]() mutable {
+    for (const AccelArgument &arg : accels) {
+      if (!arg.accel->scene)
+        throw RuntimeError("kernel " + shader->display_name + ": argument #" +
+                           std::to_string(arg.index) + " is an accel that was never built");
+      abi::AccelDescriptor descriptor = arg.accel->descriptor();
+      std::memcpy(buffer->data + arg.offset, &descriptor, sizeof(descriptor));
+    }
     DispatchState state;
     state.shader = shader.get();
     state.arguments = buffer->data;

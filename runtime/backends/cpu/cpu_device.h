@@ -63,6 +63,31 @@ struct CpuTexture {
   ~CpuTexture();
 };
 
+/// A mesh: an Embree scene of one triangle geometry (robust mode), holding
+/// its own copy of the vertices and indices (a build is a snapshot).
+struct CpuMesh {
+  std::mutex mutex;
+  void *scene = nullptr;     // RTCScene
+  void *geometry = nullptr;  // RTCGeometry
+  size_t triangle_count = 0;
+  size_t vertex_count = 0;
+  bool built = false;
+  ~CpuMesh();
+};
+
+/// An accel: the top-level Embree scene over instance geometries, and what
+/// kernels read besides (transforms, flags) in the AccelDescriptor layout.
+struct CpuAccel {
+  void *scene = nullptr;  // RTCScene
+  std::vector<void *> geometries;  // RTCGeometry per instance (null: not attached)
+  std::vector<std::shared_ptr<CpuMesh>> meshes;
+  std::vector<float> transforms;
+  std::vector<uint32_t> flags;
+  bool has_non_opaque = false;
+  [[nodiscard]] luisa::cpu::AccelDescriptor descriptor() const noexcept;
+  ~CpuAccel();
+};
+
 struct CpuShader {
   luisa::cpu::KernelInfo info;
   /// How the kernel uses each argument (the IR's usage analysis).
@@ -138,6 +163,10 @@ public:
                                       uint32_t width, uint32_t height,
                                       uint32_t depth) override;
   void destroy_texture(uint64_t handle) noexcept override;
+  ResourceCreationInfo create_mesh() override;
+  void destroy_mesh(uint64_t handle) noexcept override;
+  ResourceCreationInfo create_accel() override;
+  void destroy_accel(uint64_t handle) noexcept override;
   ResourceCreationInfo create_stream(const StreamOption &option) override;
   void destroy_stream(uint64_t handle) noexcept override;
   void dispatch(uint64_t stream, CommandList &&list) override;
@@ -164,6 +193,8 @@ public:
 private:
   std::function<void()> prepare(Command &command);
   std::function<void()> prepare_dispatch(ShaderDispatchCommand &command);
+  std::function<void()> prepare_mesh_build(const MeshBuildCommand &command);
+  std::function<void()> prepare_accel_build(const AccelBuildCommand &command);
 
   uint64_t next_handle() noexcept { return _next_handle.fetch_add(1); }
 
@@ -181,12 +212,20 @@ private:
   std::unique_ptr<ShaderCache> _disk_cache;
   std::atomic<uint64_t> _objects_loaded{0};
 
+  /// The Embree device (RTCDevice) every mesh and accel is built on.
+  void *_embree = nullptr;
   backend::ResourceTable<CpuBuffer> _buffers;
+  backend::ResourceTable<CpuMesh> _meshes;
+  backend::ResourceTable<CpuAccel> _accels;
   backend::ResourceTable<CpuTexture> _textures;
   backend::ResourceTable<CpuStream> _streams;
   backend::ResourceTable<CpuShader> _shaders;
   backend::ResourceTable<CpuEvent> _events;
 };
+
+/// The Embree device of a CpuDevice (cpu_accel.cpp).
+void *create_embree_device();
+void release_embree_device(void *device) noexcept;
 
 /// Runs the blocks [begin, end) of a kernel with barriers.
 void run_blocks_with_barriers(const CpuShader &shader, const void *arguments,

@@ -11,6 +11,7 @@
 #include "opencl_device.h"
 #include "prepared_shader.h"
 
+#include "../common/accel_traversal.h"
 #include "luisa/codegen/opencl/OpenCLCodegen.h"
 #include "luisa/ir/LuisaDialect.h"
 #include "luisa/ir/LuisaOps.h"
@@ -246,7 +247,7 @@ cl_program OclDevice::build_program(const std::string &source,
 ResourceCreationInfo OclDevice::create_shader(const ShaderModule &module,
                                               const ShaderOption &option) {
   std::string where = "kernel @" + module.kernel_symbol;
-  backend::PreparedShader prepared{module, option};
+  backend::PreparedShader prepared{module, option, &backend::accel_traversal_library()};
   mlir::ModuleOp ir = prepared.module();
   const std::string &diagnostics = prepared.diagnostics();
   auto shader = std::make_shared<OclShader>();

@@ -667,6 +667,13 @@ std::vector<ResourceUsage> OclDevice::shader_argument_usage(uint64_t handle) con
 }
 
 void OclDevice::dispatch(uint64_t stream_handle, CommandList &&list) {
+  if (backend::HostGeometry::involved(list))
+    _geometry->dispatch(stream_handle, std::move(list));
+  else
+    dispatch_now(stream_handle, std::move(list));
+}
+
+void OclDevice::dispatch_now(uint64_t stream_handle, CommandList &&list) {
   std::shared_ptr<OclStream> stream = _streams.find(stream_handle);
   if (!stream)
     throw RuntimeError("dispatch to a stream that was destroyed");
@@ -943,6 +950,10 @@ OclStream::Enqueue OclDevice::prepare(Command &command) {
             },
             {texture}, nullptr};
   }
+  case Command::Tag::MESH_BUILD:
+  case Command::Tag::ACCEL_BUILD:
+    // HostGeometry::dispatch takes them out of every list.
+    throw RuntimeError("a mesh or accel build reached the device queue");
   case Command::Tag::SHADER_DISPATCH:
     return prepare_dispatch(static_cast<ShaderDispatchCommand &>(command));
   }

@@ -24,6 +24,7 @@
 
 #include "luisa/runtime/rhi/device_interface.h"
 #include "luisa/runtime/shader_cache.h"
+#include "../common/host_geometry.h"
 #include "../common/resource_table.h"
 
 #include <array>
@@ -267,6 +268,11 @@ public:
                                       uint32_t width, uint32_t height,
                                       uint32_t depth) override;
   void destroy_texture(uint64_t handle) noexcept override;
+  /// Meshes and accels are built on the host (host_geometry.h).
+  ResourceCreationInfo create_mesh() override { return _geometry->create_mesh(); }
+  void destroy_mesh(uint64_t handle) noexcept override { _geometry->destroy_mesh(handle); }
+  ResourceCreationInfo create_accel() override { return _geometry->create_accel(); }
+  void destroy_accel(uint64_t handle) noexcept override { _geometry->destroy_accel(handle); }
   ResourceCreationInfo create_stream(const StreamOption &option) override;
   void destroy_stream(uint64_t handle) noexcept override;
   void dispatch(uint64_t stream, CommandList &&list) override;
@@ -316,6 +322,11 @@ private:
   cl_mem allocate(size_t bytes, const char *what);
 
   uint64_t next_handle() noexcept { return _next_handle.fetch_add(1); }
+  /// A list without builds or accel arguments, validated and queued.
+  void dispatch_now(uint64_t stream, CommandList &&list);
+  std::unique_ptr<backend::HostGeometry> _geometry = std::make_unique<backend::HostGeometry>(
+      *this, [this](uint64_t stream, CommandList &&list) { dispatch_now(stream, std::move(list)); },
+      [this] { return next_handle(); });
 
   /// Commands and layers of every list dispatched (statistics()).
   std::atomic<uint64_t> _scheduled_commands{0}, _scheduled_layers{0};

@@ -11,6 +11,7 @@
 #include "vulkan_device.h"
 #include "prepared_shader.h"
 
+#include "../common/accel_traversal.h"
 #include "luisa/codegen/spirv/SpirvCodegen.h"
 #include "luisa/runtime/error.h"
 
@@ -40,7 +41,7 @@ VulkanArgument::Kind convert(luisa::spirv::ArgumentInfo::Kind kind) {
 
 ResourceCreationInfo VulkanDevice::create_shader(const ShaderModule &module,
                                                  const ShaderOption &option) {
-  backend::PreparedShader prepared{module, option};
+  backend::PreparedShader prepared{module, option, &backend::accel_traversal_library()};
   std::string failure = "cannot compile kernel " + prepared.display_name() + " for vulkan:";
   // spirv-opt would only add compile time: the drivers optimize themselves.
   luisa::spirv::CodegenOptions options;

@@ -1692,6 +1692,10 @@ VulkanCommand VulkanDevice::prepare(Command &command,
     result.keep_alive.push_back(std::move(texture));
     return result;
   }
+  case Command::Tag::MESH_BUILD:
+  case Command::Tag::ACCEL_BUILD:
+    // HostGeometry::dispatch takes them out of every list.
+    throw RuntimeError("a mesh or accel build reached the device queue");
   case Command::Tag::SHADER_DISPATCH:
     return prepare_dispatch(static_cast<ShaderDispatchCommand &>(command), arena);
   }
@@ -1919,6 +1923,13 @@ VulkanCommand VulkanDevice::prepare_dispatch(ShaderDispatchCommand &command,
 }
 
 void VulkanDevice::dispatch(uint64_t stream_handle, CommandList &&list) {
+  if (backend::HostGeometry::involved(list))
+    _geometry->dispatch(stream_handle, std::move(list));
+  else
+    dispatch_now(stream_handle, std::move(list));
+}
+
+void VulkanDevice::dispatch_now(uint64_t stream_handle, CommandList &&list) {
   std::shared_ptr<VulkanStream> stream = _streams.find(stream_handle);
   if (!stream)
     throw RuntimeError("dispatch to a stream that was destroyed");

@@ -152,6 +152,11 @@ enum class CallOp : uint16_t {
   IMAGE_READ,
   IMAGE_WRITE,
   IMAGE_SIZE,
+  // Ray queries: (accel, origin, direction, t_min, t_max, mask) and
+  // (accel, instance).
+  TRACE_CLOSEST,
+  TRACE_ANY,
+  INSTANCE_TRANSFORM,
   // Hints and synchronization.
   ASSUME,
   UNREACHABLE,
@@ -188,8 +193,10 @@ public:
   /// A constant. `data` holds the host representation of a value of `type`
   /// (scalar, vector or matrix) with the layout of docs/ir.md.
   const Expression *literal(const Type *type, const void *data);
-  /// A new local variable, zero-initialized or initialized to `init`.
-  const Expression *local(const Type *type, const Expression *init);
+  /// A new local variable, zero-initialized or initialized to `init`, or
+  /// (without `init`) left undefined until written when `uninitialized`.
+  const Expression *local(const Type *type, const Expression *init,
+                          bool uninitialized = false);
   /// Block-shared memory of `type` (kernels only), declared at the top of
   /// the kernel body wherever the DSL declares it; its content starts
   /// undefined.

@@ -623,6 +623,11 @@ struct Ref<std::array<T, N>>
 // Var
 // ---------------------------------------------------------------------------
 
+/// `Var<T> v{uninitialized};`: a variable whose content is undefined until
+/// written, for scratch arrays (a traversal stack) where zeroing costs.
+struct Uninitialized {};
+inline constexpr Uninitialized uninitialized{};
+
 /// Declares a variable of the kernel. Copying a Var declares another one.
 /// (Resource parameters, Var<Buffer<T>> and friends, are specialized in
 /// resource.h.)
@@ -635,6 +640,9 @@ struct Var : Ref<T> {
   /// A zero-initialized variable.
   Var(SourceLocation location = SourceLocation::current())
       : Ref<T>{declare(nullptr, location)} {}
+  /// A variable undefined until written (reading it first is undefined).
+  explicit Var(Uninitialized, SourceLocation location = SourceLocation::current())
+      : Ref<T>{declare(nullptr, location, true)} {}
   template <typename U>
     requires(!std::is_same_v<std::remove_cvref_t<U>, Var> &&
              std::convertible_to<U, Expr<T>>)
@@ -663,9 +671,10 @@ private:
   Var(AliasTag, const detail::Expression *lvalue) : Ref<T>{lvalue} {}
 
   static const detail::Expression *declare(const detail::Expression *init,
-                                           SourceLocation location) {
+                                           SourceLocation location,
+                                           bool uninitialized = false) {
     detail::FunctionBuilder *b = detail::builder();
-    const detail::Expression *e = b->local(Type::of<T>(), init);
+    const detail::Expression *e = b->local(Type::of<T>(), init, uninitialized);
     b->mark(location);
     return e;
   }

@@ -466,26 +466,30 @@ def Luisa_VarOp : Luisa_Op<"var", [
     Allocates a per-thread variable of a value type in the enclosing
     function's frame and returns its reference. The variable starts at the
     given value or, without one, at zero (every byte zero). Each execution of
-    the op yields a fresh variable re-initialized to that value.
+    the op yields a fresh variable re-initialized to that value. With
+    `uninitialized` its content is undefined until written (scratch arrays
+    such as a traversal stack, where zeroing would be all cost).
 
     ```mlir
     %x = luisa.var : !luisa.ref<f32>
     %y = luisa.var %init : !luisa.ref<vector<3xf32>>
+    %s = luisa.var {uninitialized} : !luisa.ref<!luisa.array<i32, 64>>
     ```
 
     Verified: the reference points into private memory and, with an initial
-    value, the value's type is the pointee type.
+    value, the value's type is the pointee type and `uninitialized` is
+    absent.
   }];
-  let arguments = (ins Optional<Luisa_ValueType>:$init);
+  let arguments = (ins Optional<Luisa_ValueType>:$init, UnitAttr:$uninitialized);
   let results = (outs Res<Luisa_RefType, "",
                           [MemAlloc<AutomaticAllocationScopeResource>,
                            MemWrite<AutomaticAllocationScopeResource>]>:$result);
   let builders = [
-    OpBuilder<(ins "::mlir::Type":$type), [{
-      build($_builder, $_state, RefType::get(type), ::mlir::Value());
+    OpBuilder<(ins "::mlir::Type":$type, CArg<"bool", "false">:$uninitialized), [{
+      build($_builder, $_state, RefType::get(type), ::mlir::Value(), uninitialized);
     }]>,
     OpBuilder<(ins "::mlir::Value":$init), [{
-      build($_builder, $_state, RefType::get(init.getType()), init);
+      build($_builder, $_state, RefType::get(init.getType()), init, false);
     }]>
   ];
   let assemblyFormat = "($init^)? attr-dict `:` qualified(type($result))";

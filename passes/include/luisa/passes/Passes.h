@@ -56,6 +56,11 @@ void publishPassCounters(llvm::StringRef pass, llvm::ArrayRef<PassCounter> count
 llvm::SmallVector<std::pair<std::string, llvm::SmallVector<PassCounter>>>
 takePassCounters();
 
+/// What luisa-lower-ray-queries does, with the traversal library given as
+/// a module (in the same context). On failure `error` says why.
+mlir::LogicalResult lowerRayQueries(mlir::ModuleOp module, mlir::ModuleOp library,
+                                    std::string &error);
+
 /// The named pipelines (docs/passes.md).
 void buildDefaultPipeline(mlir::OpPassManager &pm);
 void buildFastCompilePipeline(mlir::OpPassManager &pm);

@@ -129,6 +129,28 @@ def Devirtualize : Pass<"luisa-devirtualize", "::mlir::ModuleOp"> {
   ];
 }
 
+def LowerRayQueries : Pass<"luisa-lower-ray-queries", "::mlir::ModuleOp"> {
+  let summary = "trace rays with a traversal library instead of !luisa.accel";
+  let description = [{
+    For backends without ray tracing of their own (OpenCL, Vulkan): every
+    `!luisa.accel` parameter of a kernel or callable becomes the parameter
+    type of the library's traversal callables (a buffer holding the
+    flattened hierarchy), and `luisa.trace_closest`, `luisa.trace_any` and
+    `luisa.instance_transform` become calls of the library's
+    `@luisa.accel.trace_closest` (returning the hit as a struct of instance,
+    primitive, barycentrics and distance), `@luisa.accel.trace_any` and
+    `@luisa.accel.instance_transform`, which are copied into the module.
+    A module without accels is left alone. The library is a luisa module
+    file (text or bytecode); backends pass the one recorded from the DSL
+    (runtime/backends/common/accel_traversal.cpp) through
+    `lowerRayQueries`.
+  }];
+  let options = [
+    Option<"library", "library", "std::string", /*default=*/"\"\"",
+           "the luisa module file holding the traversal callables">
+  ];
+}
+
 // The passes count what they change in plain counters and, with
 // `report=true`, say so in a remark: Debian's LLVM is built without
 // statistics (LLVM_ENABLE_STATS is off), so -mlir-pass-statistics prints an

@@ -10,6 +10,7 @@
 
 #pragma once
 
+#include "luisa/runtime/accel.h"
 #include "luisa/runtime/buffer.h"
 #include "luisa/runtime/event.h"
 #include "luisa/runtime/image.h"
@@ -58,6 +59,33 @@ public:
     return Volume<T>{
         _impl, _impl->create_texture(storage, 3, width, height, depth).handle,
         storage, {width, height, depth}};
+  }
+
+  /// A mesh over a vertex buffer (positions: a float3 at the start of each
+  /// element, so float3, float4 or a struct beginning with one) and a
+  /// triangle buffer (Triangle, or uint in threes). Build it in a stream.
+  template <typename V, typename I>
+    requires(sizeof(V) >= 12 && (std::is_same_v<I, Triangle> || std::is_same_v<I, uint>))
+  [[nodiscard]] Mesh create_mesh(BufferView<V> vertices, BufferView<I> triangles) {
+    if (!vertices.valid() || !triangles.valid())
+      throw RuntimeError(std::string("create_mesh: the ") +
+                         (vertices.valid() ? "triangle" : "vertex") +
+                         " buffer was moved from or never created");
+    if (triangles.size_bytes() % sizeof(Triangle) != 0)
+      throw RuntimeError("create_mesh: the triangle buffer has " +
+                         std::to_string(triangles.size_bytes() / sizeof(uint)) +
+                         " indices, not a multiple of 3");
+    return Mesh{_impl, _impl->create_mesh().handle,
+                vertices.handle(), vertices.offset_bytes(), vertices.size_bytes(),
+                vertices.stride(), triangles.handle(), triangles.offset_bytes(),
+                triangles.size_bytes()};
+  }
+  template <typename V, typename I>
+  [[nodiscard]] Mesh create_mesh(const Buffer<V> &vertices, const Buffer<I> &triangles) {
+    return create_mesh(vertices.view(), triangles.view());
+  }
+  [[nodiscard]] Accel create_accel() {
+    return Accel{_impl, _impl->create_accel().handle};
   }
 
   /// A stream; by default its command lists run in dependency layers

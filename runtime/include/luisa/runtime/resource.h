@@ -21,7 +21,7 @@ class CaptureProxy;
 /// moved-from or default-constructed resource is invalid.
 class Resource {
 public:
-  enum class Tag : uint8_t { BUFFER, TEXTURE, STREAM, SHADER, EVENT };
+  enum class Tag : uint8_t { BUFFER, TEXTURE, STREAM, SHADER, EVENT, MESH, ACCEL };
 
   Resource() noexcept = default;
   Resource(std::shared_ptr<DeviceInterface> device, Tag tag,
@@ -74,6 +74,12 @@ private:
       break;
     case Tag::EVENT:
       _device->destroy_event(_handle);
+      break;
+    case Tag::MESH:
+      _device->destroy_mesh(_handle);
+      break;
+    case Tag::ACCEL:
+      _device->destroy_accel(_handle);
       break;
     }
     _handle = invalid_resource_handle;

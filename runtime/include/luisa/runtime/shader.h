@@ -15,6 +15,7 @@
 
 #pragma once
 
+#include "luisa/runtime/accel.h"
 #include "luisa/runtime/buffer.h"
 #include "luisa/runtime/image.h"
 
@@ -80,6 +81,14 @@ template <typename T>
 void encode_argument(ShaderDispatchCommand &command, size_t index,
                      const VolumeView<T> &view) {
   encode_texture(command, index, view);
+}
+
+inline void encode_argument(ShaderDispatchCommand &command, size_t index,
+                            const Accel &accel) {
+  if (!accel.valid())
+    throw_invalid_argument(command.kernel_name(), index,
+                           "an accel that was moved from or never created");
+  command.encode_accel(accel.handle());
 }
 
 /// Binds the resources the kernel captures, after its declared arguments.

@@ -31,6 +31,8 @@ public:
     TEXTURE_UPLOAD,
     TEXTURE_DOWNLOAD,
     SHADER_DISPATCH,
+    MESH_BUILD,
+    ACCEL_BUILD,
   };
   virtual ~Command() noexcept = default;
   [[nodiscard]] Tag tag() const noexcept { return _tag; }
@@ -138,7 +140,7 @@ enum class ResourceUsage : uint8_t { NONE = 0, READ = 1, WRITE = 2, READ_WRITE =
 class ShaderDispatchCommand final : public Command {
 public:
   struct Argument {
-    enum class Tag : uint8_t { BUFFER, TEXTURE, UNIFORM };
+    enum class Tag : uint8_t { BUFFER, TEXTURE, UNIFORM, ACCEL };
     Tag tag;
     uint64_t handle = invalid_resource_handle;
     /// BUFFER: byte offset and size of the view, element stride.
@@ -164,7 +166,22 @@ public:
   void encode_texture(uint64_t handle, bool captured = false) {
     _arguments.push_back({Argument::Tag::TEXTURE, handle, 0, 0, 0, captured});
   }
+  void encode_accel(uint64_t handle, bool captured = false) {
+    _arguments.push_back({Argument::Tag::ACCEL, handle, 0, 0, 0, captured,
+                          ResourceUsage::READ});
+  }
   void encode_uniform(const void *data, size_t size, size_t alignment);
+  /// Backends that trace rays in the kernel (OpenCL, Vulkan) replace an
+  /// accel argument by the buffer that holds its flattened hierarchy.
+  void bind_accel_storage(size_t index, uint64_t buffer, size_t size, size_t stride) noexcept {
+    Argument &arg = _arguments[index];
+    arg.tag = Argument::Tag::BUFFER;
+    arg.handle = buffer;
+    arg.offset = 0;
+    arg.size = size;
+    arg.stride = stride;
+    arg.usage = ResourceUsage::READ;
+  }
   /// Records how the kernel uses the resource of argument `index`.
   void set_usage(size_t index, ResourceUsage usage) noexcept {
     if (index < _arguments.size())
@@ -194,6 +211,81 @@ private:
   std::vector<Argument> _arguments;
   std::vector<std::byte> _uniforms;
   std::array<uint32_t, 3> _dispatch_size{1, 1, 1};
+};
+
+/// How a mesh or accel build treats what was built before: PREFER_UPDATE
+/// refits the existing hierarchy to the new vertex positions or instance
+/// transforms when the topology (triangle count, instance count and meshes)
+/// is unchanged and builds anew otherwise; FORCE_BUILD always builds anew.
+enum class AccelBuildRequest : uint8_t { PREFER_UPDATE, FORCE_BUILD };
+
+/// Builds a mesh's bottom-level hierarchy from a vertex buffer (a float3 at
+/// the start of every `vertex_stride` bytes) and a triangle buffer (three
+/// uint32 vertex indices per triangle). The build snapshots the geometry:
+/// later writes to the buffers change nothing until the mesh is built again.
+class MeshBuildCommand final : public Command {
+public:
+  MeshBuildCommand(uint64_t mesh, AccelBuildRequest request,
+                   uint64_t vertex_buffer, size_t vertex_offset,
+                   size_t vertex_size, size_t vertex_stride,
+                   uint64_t triangle_buffer, size_t triangle_offset,
+                   size_t triangle_size) noexcept
+      : Command{Tag::MESH_BUILD}, _mesh{mesh}, _request{request},
+        _vertex_buffer{vertex_buffer}, _vertex_offset{vertex_offset},
+        _vertex_size{vertex_size}, _vertex_stride{vertex_stride},
+        _triangle_buffer{triangle_buffer}, _triangle_offset{triangle_offset},
+        _triangle_size{triangle_size} {}
+  [[nodiscard]] uint64_t mesh() const noexcept { return _mesh; }
+  [[nodiscard]] AccelBuildRequest request() const noexcept { return _request; }
+  [[nodiscard]] uint64_t vertex_buffer() const noexcept { return _vertex_buffer; }
+  [[nodiscard]] size_t vertex_offset() const noexcept { return _vertex_offset; }
+  [[nodiscard]] size_t vertex_size() const noexcept { return _vertex_size; }
+  [[nodiscard]] size_t vertex_stride() const noexcept { return _vertex_stride; }
+  [[nodiscard]] uint64_t triangle_buffer() const noexcept { return _triangle_buffer; }
+  [[nodiscard]] size_t triangle_offset() const noexcept { return _triangle_offset; }
+  [[nodiscard]] size_t triangle_size() const noexcept { return _triangle_size; }
+
+private:
+  uint64_t _mesh;
+  AccelBuildRequest _request;
+  uint64_t _vertex_buffer;
+  size_t _vertex_offset, _vertex_size, _vertex_stride;
+  uint64_t _triangle_buffer;
+  size_t _triangle_offset, _triangle_size;
+};
+
+/// One instance of an accel: a mesh placed by an affine object-to-world
+/// transform (row-major 3x4), seen by rays whose mask shares a bit with
+/// `mask`. Rays stop at the first hit of an opaque instance in
+/// `intersect_any`; a non-opaque one (glass, foliage cards) does not occlude
+/// there, so shadow rays pass it, while `intersect` reports it like any
+/// other.
+struct AccelInstance {
+  uint64_t mesh = invalid_resource_handle;
+  std::array<float, 12> transform{1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0};
+  uint32_t mask = 0xffu;
+  bool opaque = true;
+};
+
+/// Builds an accel's top-level hierarchy over its instances (a snapshot:
+/// the meshes must have been built, and building a mesh again needs the
+/// accels that use it built again).
+class AccelBuildCommand final : public Command {
+public:
+  AccelBuildCommand(uint64_t accel, AccelBuildRequest request,
+                    std::vector<AccelInstance> instances) noexcept
+      : Command{Tag::ACCEL_BUILD}, _accel{accel}, _request{request},
+        _instances{std::move(instances)} {}
+  [[nodiscard]] uint64_t accel() const noexcept { return _accel; }
+  [[nodiscard]] AccelBuildRequest request() const noexcept { return _request; }
+  [[nodiscard]] const std::vector<AccelInstance> &instances() const noexcept {
+    return _instances;
+  }
+
+private:
+  uint64_t _accel;
+  AccelBuildRequest _request;
+  std::vector<AccelInstance> _instances;
 };
 
 /// An ordered batch of commands; its callbacks run on the host after every

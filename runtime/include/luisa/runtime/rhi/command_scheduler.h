@@ -33,12 +33,13 @@ namespace luisa::compute {
 
 /// One range a command reads or writes.
 struct ResourceAccess {
-  enum class Space : uint8_t { BUFFER, TEXTURE, HOST };
+  enum class Space : uint8_t { BUFFER, TEXTURE, HOST, GEOMETRY };
   Space space = Space::BUFFER;
   /// The resource's handle (0 for host memory).
   uint64_t handle = 0;
   /// [begin, end): bytes of a buffer, host addresses, or for a texture its
-  /// levels (the whole texture: [0, UINT64_MAX)).
+  /// levels (the whole texture: [0, UINT64_MAX)); meshes and accels
+  /// (GEOMETRY) are accessed whole.
   uint64_t begin = 0;
   uint64_t end = 0;
   bool write = false;

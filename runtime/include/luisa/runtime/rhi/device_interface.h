@@ -39,7 +39,7 @@ struct ResourceCreationInfo {
 /// captured resource, after the declared ones, which every dispatch binds
 /// to this resource.
 struct CapturedResource {
-  enum class Tag : uint8_t { BUFFER, IMAGE, VOLUME };
+  enum class Tag : uint8_t { BUFFER, IMAGE, VOLUME, ACCEL };
   Tag tag = Tag::BUFFER;
   uint64_t handle = invalid_resource_handle;
   /// Buffers: the captured view's byte range and element stride.
@@ -106,6 +106,14 @@ public:
   create_texture(PixelStorage storage, uint32_t dimension, uint32_t width,
                  uint32_t height, uint32_t depth) = 0;
   virtual void destroy_texture(uint64_t handle) noexcept = 0;
+
+  /// A mesh (bottom-level acceleration structure) and an accel (top-level,
+  /// over mesh instances): empty until a MeshBuildCommand or
+  /// AccelBuildCommand builds them in a stream.
+  [[nodiscard]] virtual ResourceCreationInfo create_mesh() = 0;
+  virtual void destroy_mesh(uint64_t handle) noexcept = 0;
+  [[nodiscard]] virtual ResourceCreationInfo create_accel() = 0;
+  virtual void destroy_accel(uint64_t handle) noexcept = 0;
 
   /// Streams of one device run concurrently; within a stream, command lists
   /// run in order, each list's commands in dependency layers.

@@ -57,6 +57,26 @@ struct ImageDescriptor {
   PixelKind kind;
 };
 
+/// An accel argument: the backend's Embree scene and, per instance, its
+/// object-to-world transform (row-major 3x4) and flags.
+struct AccelDescriptor {
+  /// The RTCScene of the top level (null when nothing was built).
+  void *scene;
+  const float *transforms;
+  /// Per instance: bit 0 opaque.
+  const uint32_t *flags;
+  uint32_t instance_count;
+  /// Whether some instance is not opaque (occlusion queries filter then).
+  uint32_t has_non_opaque;
+};
+
+/// What luisa_cpu_trace_closest returns; `instance` is ~0u for a miss.
+struct TraceHit {
+  uint32_t instance;
+  uint32_t primitive;
+  float u, v, t;
+};
+
 /// The per-thread state a kernel reads its thread queries from. Each vector
 /// occupies 16 bytes so that the kernel loads it as a vector<3xi32>.
 struct alignas(16) ThreadContext {
@@ -126,6 +146,14 @@ inline constexpr const char *kImageWriteFloatFunction =
     "luisa_cpu_image_write_float";
 inline constexpr const char *kImageWriteIntFunction =
     "luisa_cpu_image_write_int";
+inline constexpr const char *kTraceClosestFunction = "luisa_cpu_trace_closest";
+inline constexpr const char *kTraceAnyFunction = "luisa_cpu_trace_any";
+inline constexpr const char *kInstanceTransformFunction =
+    "luisa_cpu_instance_transform";
+inline constexpr size_t kTraceHitInstanceOffset = offsetof(TraceHit, instance);
+inline constexpr size_t kTraceHitPrimitiveOffset = offsetof(TraceHit, primitive);
+inline constexpr size_t kTraceHitUOffset = offsetof(TraceHit, u);
+inline constexpr size_t kTraceHitTOffset = offsetof(TraceHit, t);
 } // namespace abi
 
 } // namespace luisa::cpu
@@ -155,6 +183,22 @@ void luisa_cpu_image_write_float(luisa::cpu::ThreadContext *context,
                                  const luisa::cpu::ImageDescriptor *image,
                                  uint32_t x, uint32_t y, uint32_t z,
                                  const float *texel, const char *site);
+/// The closest hit of the ray o + t d, t in [t_min, t_max], among the
+/// instances whose mask shares a bit with `mask` (Embree, robust mode).
+void luisa_cpu_trace_closest(const luisa::cpu::AccelDescriptor *accel, float ox,
+                             float oy, float oz, float dx, float dy, float dz,
+                             float t_min, float t_max, uint32_t mask,
+                             luisa::cpu::TraceHit *hit);
+/// Whether the ray hits an opaque instance (1) or not (0).
+uint32_t luisa_cpu_trace_any(const luisa::cpu::AccelDescriptor *accel, float ox,
+                             float oy, float oz, float dx, float dy, float dz,
+                             float t_min, float t_max, uint32_t mask);
+/// Instance `index`'s object-to-world transform as a column-major 4x4
+/// matrix; an index past the instance count gives the identity (on every
+/// backend).
+void luisa_cpu_instance_transform(luisa::cpu::ThreadContext *context,
+                                  const luisa::cpu::AccelDescriptor *accel,
+                                  uint32_t index, float *matrix, const char *site);
 void luisa_cpu_image_write_int(luisa::cpu::ThreadContext *context,
                                const luisa::cpu::ImageDescriptor *image,
                                uint32_t x, uint32_t y, uint32_t z,

@@ -1,0 +1,284 @@
+//===- accel_traversal.cpp - two-level BVH traversal in the DSL -----------===//
+//
+// The traversal OpenCL and Vulkan kernels link (accel_traversal.h), written
+// once in the DSL against the flattened layout of host_bvh.h and following
+// the rules of its host reference: a depth-first walk with an explicit
+// stack, near child first, over the top-level tree of instances and, per
+// instance, its mesh's tree in object space; pbrt-v3's robust slab test;
+// the watertight triangle test of Woop, Benthin and Wald (JCGT 2013).
+// One difference: an edge function that rounds to exactly zero is not
+// recomputed in double (that needs f64 on the device). The edge functions of
+// a shared edge are exact negations of each other, so a ray through the
+// edge still hits one of its triangles; it may then count as a hit of both,
+// and the closest hit keeps the first found.
+//
+//===----------------------------------------------------------------------===//
+
+#include "accel_traversal.h"
+#include "host_bvh.h"
+
+#include "luisa/dsl/syntax.h"
+#include "luisa/ir/LuisaDialect.h"
+#include "luisa/ir/LuisaOps.h"
+#include "luisa/ir/ModuleIO.h"
+
+#include "mlir/Bytecode/BytecodeWriter.h"
+#include "mlir/IR/SymbolTable.h"
+#include "llvm/Support/MemoryBuffer.h"
+#include "llvm/Support/SourceMgr.h"
+#include "llvm/Support/raw_ostream.h"
+
+#include <mutex>
+#include <stdexcept>
+
+namespace luisa::compute::backend {
+
+namespace {
+
+/// Entries of each level's stack: the builder bounds every path by it.
+constexpr uint32_t kStackSize = kBvhStackSize;
+
+Float3 word_xyz(Expr<uint4> w) {
+  return make_float3(as<float>(w.x), as<float>(w.y), as<float>(w.z));
+}
+
+Float component(Expr<float3> v, Expr<uint> k) {
+  return ite(k == 0u, v.x, ite(k == 1u, v.y, v.z));
+}
+
+/// pbrt-v3's robust slab test, as host_bvh.h specifies it: (near, far) per
+/// axis by the sign of 1/d, so that the NaN of 0 * inf (an origin on a slab
+/// plane, a zero direction component) lands in an operand min/max drop.
+Bool box_hit(Expr<uint4> lo, Expr<uint4> hi, Expr<float3> o, Expr<float3> inv_d,
+             Expr<float> t_min, Expr<float> t_max) {
+  Float3 t0 = (word_xyz(lo) - o) * inv_d;
+  Float3 t1 = (word_xyz(hi) - o) * inv_d;
+  Bool3 flip = inv_d < 0.f;
+  Float3 near = ite(flip, t1, t0), far = ite(flip, t0, t1);
+  Float t_near = max(max(max(t_min, near.x), near.y), near.z);
+  Float t_far = min(min(min(t_max, far.x), far.y), far.z) * kBvhSlabScale;
+  return t_near <= t_far;
+}
+
+/// Rows as ((m0 x + m1 y) + m2 z) + m3, in this order (host_bvh.h).
+Float3 transform_point(Expr<uint4> r0, Expr<uint4> r1, Expr<uint4> r2, Expr<float3> p) {
+  auto row = [&](Expr<uint4> r) {
+    return ((as<float>(r.x) * p.x + as<float>(r.y) * p.y) + as<float>(r.z) * p.z) + as<float>(r.w);
+  };
+  return make_float3(row(r0), row(r1), row(r2));
+}
+
+Float3 transform_vector(Expr<uint4> r0, Expr<uint4> r1, Expr<uint4> r2, Expr<float3> v) {
+  auto row = [&](Expr<uint4> r) {
+    return (as<float>(r.x) * v.x + as<float>(r.y) * v.y) + as<float>(r.z) * v.z;
+  };
+  return make_float3(row(r0), row(r1), row(r2));
+}
+
+/// What a traversal keeps: the closest hit so far, or for occlusion
+/// queries only whether there is one.
+struct TraversalState {
+  Var<float> t_best;
+  Var<uint> instance;
+  Var<uint> primitive;
+  Var<float2> barycentrics;
+};
+
+/// The depth-first walk of one tree (nodes from `node_base`), near child
+/// first; `leaf(lo, hi)` records the code for a leaf the ray's box test
+/// reached.
+template <typename Leaf>
+void walk_tree(const BufferVar<uint4> &words, Expr<uint> node_base, Expr<float3> o,
+               Expr<float3> d, Expr<float> t_min, const TraversalState &state, Leaf &&leaf) {
+  Float3 inv_d = 1.f / d;
+  ArrayVar<uint, kStackSize> stack{uninitialized};
+  UInt stack_size = 0u;
+  UInt node = 0u;
+  $loop {
+    UInt4 lo = words.read(node_base + 2u * node);
+    UInt4 hi = words.read(node_base + 2u * node + 1u);
+    $if (box_hit(lo, hi, o, inv_d, t_min, state.t_best)) {
+      $if ((hi.w >> 2u) == 0u) {
+        UInt axis = hi.w & 3u;
+        UInt left = node + 1u, right = lo.w;
+        Bool backwards = component(d, axis) < 0.f;
+        stack[stack_size] = ite(backwards, left, right);
+        stack_size += 1u;
+        node = ite(backwards, right, left);
+        $continue;
+      };
+      leaf(lo, hi);
+    };
+    $if (stack_size == 0u) { $break; };
+    stack_size -= 1u;
+    node = stack[stack_size];
+  };
+}
+
+/// Walks the mesh tree of one instance with the ray in object space. For
+/// occlusion queries (`any`), returns true from the callable at the first
+/// accepted hit.
+void traverse_mesh(const BufferVar<uint4> &words, Expr<uint> node_base, Expr<uint> triangle_base,
+                   Expr<float3> o, Expr<float3> d, Expr<float> t_min, Expr<float> t_max,
+                   Expr<uint> instance, TraversalState &state, bool any) {
+  // The watertight test's shear, once per ray: kz is the dominant axis of
+  // d, and swapping kx, ky for a negative d[kz] keeps the winding.
+  Float3 ad = abs(d);
+  UInt kz = ite(ad.x > ad.y, ite(ad.x > ad.z, Expr<uint>(0u), 2u), ite(ad.y > ad.z, Expr<uint>(1u), 2u));
+  UInt kx0 = ite(kz == 2u, 0u, kz + 1u);
+  UInt ky0 = ite(kx0 == 2u, 0u, kx0 + 1u);
+  Float dz = component(d, kz);
+  UInt kx = ite(dz < 0.f, ky0, kx0);
+  UInt ky = ite(dz < 0.f, kx0, ky0);
+  Float sx = component(d, kx) / dz;
+  Float sy = component(d, ky) / dz;
+  Float sz = 1.f / dz;
+
+  walk_tree(words, node_base, o, d, t_min, state, [&](Expr<uint4> lo, Expr<uint4> hi) {
+    UInt count = hi.w >> 2u;
+    $for (p, lo.w, lo.w + count) {
+      UInt base = triangle_base + 3u * p;
+      UInt4 w0 = words.read(base);
+      Float3 a = word_xyz(w0) - o;
+      Float3 b = word_xyz(words.read(base + 1u)) - o;
+      Float3 c = word_xyz(words.read(base + 2u)) - o;
+      Float az = component(a, kz), bz = component(b, kz), cz = component(c, kz);
+      Float ax = component(a, kx) - sx * az, ay = component(a, ky) - sy * az;
+      Float bx = component(b, kx) - sx * bz, by = component(b, ky) - sy * bz;
+      Float cx = component(c, kx) - sx * cz, cy = component(c, ky) - sy * cz;
+      Float u = cx * by - cy * bx;
+      Float v = ax * cy - ay * cx;
+      Float w = bx * ay - by * ax;
+      Bool mixed = (u < 0.f | v < 0.f | w < 0.f) & (u > 0.f | v > 0.f | w > 0.f);
+      Float det = u + v + w;
+      Float t_scaled = u * (sz * az) + v * (sz * bz) + w * (sz * cz);
+      Float sign = ite(det < 0.f, Expr<float>(-1.f), 1.f);
+      Float t_signed = t_scaled * sign, det_abs = det * sign;
+      // Whether the triangle is a candidate depends on the ray's interval
+      // only, not on the traversal order (host_bvh.h).
+      $if (!mixed & det != 0.f & t_signed >= t_min * det_abs & t_signed <= t_max * det_abs) {
+        Float t = t_signed / det_abs;
+        // Ties keep the first hit found, in near-first order.
+        Bool better = ite(state.instance == ~0u, Expr<bool>(true), t < state.t_best);
+        $if (t >= t_min & t <= t_max & better) {
+          if (any) {
+            $return(true);
+          } else {
+            state.t_best = t;
+            state.instance = instance;
+            state.primitive = Expr<uint>(w0.w);
+            state.barycentrics = make_float2(v / det, w / det);
+          }
+        };
+      };
+    };
+  });
+}
+
+/// The top-level walk; `any` makes it an occlusion query that skips
+/// non-opaque instances.
+void traverse(const BufferVar<uint4> &words, Expr<float3> o, Expr<float3> d, Expr<float> t_min,
+              Expr<float> t_max, Expr<uint> mask, TraversalState &state, bool any) {
+  UInt4 header = words.read(0u);
+  $if (header.y != 0u & t_min <= t_max) {
+    walk_tree(words, header.z, o, d, t_min, state, [&](Expr<uint4> lo, Expr<uint4>) {
+      UInt instance = lo.w;
+      UInt base = header.w + 8u * instance;
+      UInt4 info = words.read(base + 6u);
+      Bool skip = (info.z & mask) == 0u;
+      if (any)
+        skip = skip | (info.w & 1u) == 0u;
+      $if (!skip) {
+        UInt4 r0 = words.read(base + 3u), r1 = words.read(base + 4u), r2 = words.read(base + 5u);
+        traverse_mesh(words, info.x, info.y, transform_point(r0, r1, r2, o),
+                      transform_vector(r0, r1, r2, d), t_min, t_max, instance, state, any);
+      };
+    });
+  };
+}
+
+/// Records the library and renames its callables to their fixed names.
+std::string record_library() {
+  Callable trace_closest = [](BufferVar<uint4> words, Float3 origin, Float3 direction, Float t_min,
+                              Float t_max, UInt mask) {
+    TraversalState state{t_max, ~0u, 0u, make_float2(0.f)};
+    traverse(words, origin, direction, t_min, t_max, mask, state, false);
+    Var<luisa::compute::TriangleHit> hit;
+    hit.instance = state.instance;
+    hit.primitive = state.primitive;
+    hit.barycentrics = state.barycentrics;
+    hit.t = state.t_best;
+    return hit;
+  };
+  Callable trace_any = [](BufferVar<uint4> words, Float3 origin, Float3 direction, Float t_min,
+                          Float t_max, UInt mask) {
+    TraversalState state{t_max, ~0u, 0u, make_float2(0.f)};
+    traverse(words, origin, direction, t_min, t_max, mask, state, true);
+    return Bool{false};
+  };
+  // An index past the instance count gives the identity (as on the CPU).
+  Callable instance_transform = [](BufferVar<uint4> words, UInt index) {
+    UInt4 header = words.read(0u);
+    UInt base = header.w + 8u * index;
+    UInt4 r0 = make_uint4(as<uint>(1.f), 0u, 0u, 0u);
+    UInt4 r1 = make_uint4(0u, as<uint>(1.f), 0u, 0u);
+    UInt4 r2 = make_uint4(0u, 0u, as<uint>(1.f), 0u);
+    $if (index < header.x) {
+      r0 = words.read(base);
+      r1 = words.read(base + 1u);
+      r2 = words.read(base + 2u);
+    };
+    auto column = [&](auto pick, float w) {
+      return make_float4(as<float>(pick(r0)), as<float>(pick(r1)), as<float>(pick(r2)), w);
+    };
+    return make_float4x4(column([](Expr<uint4> r) { return r.x; }, 0.f),
+                         column([](Expr<uint4> r) { return r.y; }, 0.f),
+                         column([](Expr<uint4> r) { return r.z; }, 0.f),
+                         column([](Expr<uint4> r) { return r.w; }, 1.f));
+  };
+  // A kernel calling the three links them into one module.
+  Kernel1D library = [&](BufferVar<uint4> words, BufferVar<float> sink) {
+    Float3 o = make_float3(0.f), d = make_float3(1.f);
+    Var<luisa::compute::TriangleHit> hit = trace_closest(words, o, d, 0.f, 1.f, 1u);
+    Bool any = trace_any(words, o, d, 0.f, 1.f, 1u);
+    Float4x4 m = instance_transform(words, 0u);
+    sink.write(0u, hit.t + ite(any, Expr<float>(1.f), 0.f) + m[0][0]);
+  };
+  ShaderModule module = library.shader_module();
+
+  mlir::DialectRegistry registry;
+  luisa::ir::registerLuisaDialects(registry);
+  mlir::MLIRContext context{registry, mlir::MLIRContext::Threading::DISABLED};
+  llvm::SourceMgr sources;
+  sources.AddNewSourceBuffer(llvm::MemoryBuffer::getMemBuffer(module.bytecode, "accel_traversal",
+                                                              /*RequiresNullTerminator=*/false),
+                             llvm::SMLoc());
+  mlir::OwningOpRef<mlir::ModuleOp> parsed = luisa::ir::parseModule(sources, &context);
+  if (!parsed)
+    throw std::logic_error("the accel traversal library does not parse");
+  auto rename = [&](const detail::FunctionDefinition &function, llvm::StringRef name) {
+    auto callable = parsed->lookupSymbol<luisa::ir::CallableOp>(detail::name_of(function));
+    if (mlir::failed(mlir::SymbolTable::replaceAllSymbolUses(
+            callable, mlir::StringAttr::get(&context, name), *parsed)))
+      throw std::logic_error("cannot rename the accel traversal callables");
+    mlir::SymbolTable::setSymbolName(callable, name);
+  };
+  rename(*trace_closest.function(), "luisa.accel.trace_closest");
+  rename(*trace_any.function(), "luisa.accel.trace_any");
+  rename(*instance_transform.function(), "luisa.accel.instance_transform");
+  parsed->lookupSymbol<luisa::ir::KernelOp>(module.kernel_symbol).erase();
+  std::string bytecode;
+  llvm::raw_string_ostream os{bytecode};
+  if (mlir::failed(mlir::writeBytecodeToFile(*parsed, os)))
+    throw std::logic_error("cannot write the accel traversal library");
+  return bytecode;
+}
+
+} // namespace
+
+const std::string &accel_traversal_library() {
+  static const std::string library = record_library();
+  return library;
+}
+
+} // namespace luisa::compute::backend
