@@ -12,6 +12,7 @@ add_library(LuisaPasses
   lib/Pipelines.cpp
   lib/Devirtualize.cpp
   lib/LowerRayQueries.cpp
+  lib/LowerBindless.cpp
 )
 add_dependencies(LuisaPasses LuisaPassesIncGen)
 target_include_directories(LuisaPasses PUBLIC

@@ -36,6 +36,12 @@ target_link_libraries(LuisaHostBvh
   PUBLIC LuisaCore
   PRIVATE TBB::tbb luisa_compile_options)
 
+# The DSL-recorded device libraries the lowering passes link.
+add_library(LuisaDeviceLibrary backends/common/device_library.cpp)
+target_link_libraries(LuisaDeviceLibrary
+  PUBLIC LuisaRuntimeCore
+  PRIVATE LuisaIR luisa_compile_options)
+
 # Meshes and accels for the backends that trace rays in the kernel (OpenCL,
 # Vulkan): host builds and the traversal library, recorded with the DSL.
 add_library(LuisaHostGeometry
@@ -44,7 +50,17 @@ add_library(LuisaHostGeometry
 )
 target_link_libraries(LuisaHostGeometry
   PUBLIC LuisaRuntimeCore LuisaHostBvh
-  PRIVATE LuisaDSL LuisaIR LuisaPasses luisa_compile_options)
+  PRIVATE LuisaDeviceLibrary LuisaDSL LuisaIR LuisaPasses luisa_compile_options)
+
+# Bindless arrays as packed heaps, on every backend, with the heap access
+# and sampling library recorded with the DSL.
+add_library(LuisaBindlessHeap
+  backends/common/bindless_heap.cpp
+  backends/common/bindless_library.cpp
+)
+target_link_libraries(LuisaBindlessHeap
+  PUBLIC LuisaRuntimeCore
+  PRIVATE LuisaDeviceLibrary LuisaDSL LuisaIR LuisaPasses luisa_compile_options)
 
 # Embree 3 traces the CPU backend's rays (robust mode).
 find_package(embree 3 REQUIRED CONFIG)
@@ -56,8 +72,8 @@ add_library(LuisaBackendCPU
 )
 target_link_libraries(LuisaBackendCPU
   PUBLIC LuisaRuntimeCore
-  PRIVATE LuisaBackendCommon LuisaCodegenCPU LuisaIR TBB::tbb Boost::context embree
-          luisa_compile_options)
+  PRIVATE LuisaBackendCommon LuisaBindlessHeap LuisaCodegenCPU LuisaIR TBB::tbb Boost::context
+          embree luisa_compile_options)
 
 add_library(LuisaRuntime src/context.cpp)
 target_compile_definitions(LuisaRuntime PRIVATE LUISA_BACKEND_CPU)
@@ -75,7 +91,7 @@ if(OpenCL_FOUND AND TARGET LuisaCodegenOpenCL)
   )
   target_link_libraries(LuisaBackendOpenCL
     PUBLIC LuisaRuntimeCore OpenCL::OpenCL
-    PRIVATE LuisaBackendCommon LuisaHostGeometry LuisaCodegenOpenCL LuisaPasses LuisaIR
+    PRIVATE LuisaBackendCommon LuisaHostGeometry LuisaBindlessHeap LuisaCodegenOpenCL LuisaPasses LuisaIR
             luisa_compile_options)
   target_compile_definitions(LuisaRuntime PRIVATE LUISA_BACKEND_OPENCL)
   target_link_libraries(LuisaRuntime PUBLIC LuisaBackendOpenCL)
@@ -100,7 +116,8 @@ if(Vulkan_FOUND AND (TARGET LuisaCodegenSpirv OR LUISA_VULKAN_WITHOUT_CODEGEN))
   if(TARGET LuisaCodegenSpirv)
     target_sources(LuisaBackendVulkan PRIVATE backends/vulkan/vulkan_compiler.cpp)
     target_link_libraries(LuisaBackendVulkan
-      PRIVATE LuisaBackendCommon LuisaHostGeometry LuisaCodegenSpirv LuisaPasses LuisaIR)
+      PRIVATE LuisaBackendCommon LuisaHostGeometry LuisaBindlessHeap LuisaCodegenSpirv LuisaPasses
+              LuisaIR)
     message(STATUS "Vulkan backend: on (Vulkan ${Vulkan_VERSION})")
   else()
     target_compile_definitions(LuisaBackendVulkan PRIVATE LUISA_VULKAN_NO_CODEGEN)

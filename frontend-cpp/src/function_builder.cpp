@@ -1255,6 +1255,21 @@ const Expression *FunctionBuilder::call(const Type *type, CallOp op,
   case CallOp::IMAGE_SIZE:
     result = f.create<ir::ImageSizeOp>(f.mlir_type(type), args[0]);
     break;
+  case CallOp::BINDLESS_BUFFER_READ:
+    result = f.create<ir::BindlessBufferReadOp>(f.mlir_type(type), args[0], args[1], args[2]);
+    break;
+  case CallOp::BINDLESS_READ:
+    result = f.create<ir::BindlessReadOp>(f.mlir_type(type), args[0], args[1], args[2],
+                                          args.size() > 3 ? args[3] : mlir::Value());
+    break;
+  case CallOp::BINDLESS_SAMPLE:
+    result = f.create<ir::BindlessSampleOp>(f.mlir_type(type), args[0], args[1], args[2],
+                                            args.size() > 3 ? args[3] : mlir::Value());
+    break;
+  case CallOp::BINDLESS_SIZE:
+    result = f.create<ir::BindlessSizeOp>(f.mlir_type(type), args[0], args[1],
+                                          args.size() > 2 ? args[2] : mlir::Value());
+    break;
   case CallOp::TRACE_CLOSEST: {
     auto trace = f.create<ir::TraceClosestOp>(args[0], args[1], args[2], args[3],
                                               args[4], args[5]);
@@ -1283,6 +1298,15 @@ const Expression *FunctionBuilder::call(const Type *type, CallOp op,
   if (type == nullptr)
     return nullptr;
   return f.make_expression(result, type, false);
+}
+
+const Expression *FunctionBuilder::bindless_buffer_size(const Type *element,
+                                                        const Expression *heap,
+                                                        const Expression *slot) {
+  Impl &f = *_impl;
+  auto op = f.create<ir::BindlessBufferSizeOp>(f.read(heap), f.read(slot),
+                                               mlir::TypeAttr::get(f.mlir_type(element)));
+  return f.make_expression(op.getResult(), Type::of<uint>(), false);
 }
 
 const Expression *FunctionBuilder::call(

@@ -125,7 +125,7 @@ void collect_accesses(const Command &command,
       // every read and write a read would, and more.
       if (arg.tag == Tag::BUFFER)
         add_buffer(accesses, arg.handle, arg.offset, arg.size, writes);
-      else if (arg.tag == Tag::ACCEL)
+      else if (arg.tag == Tag::ACCEL || arg.tag == Tag::BINDLESS)
         add_geometry(accesses, arg.handle, false);
       else
         add_texture(accesses, arg.handle, writes);
@@ -137,6 +137,12 @@ void collect_accesses(const Command &command,
     add_buffer(accesses, c.vertex_buffer(), c.vertex_offset(), c.vertex_size(), false);
     add_buffer(accesses, c.triangle_buffer(), c.triangle_offset(), c.triangle_size(), false);
     add_geometry(accesses, c.mesh(), true);
+    return;
+  }
+  case Command::Tag::BINDLESS_UPDATE: {
+    // The slots themselves; the resources in them are read by the commands
+    // that use the array (backends/common/bindless_heap.h).
+    add_geometry(accesses, static_cast<const BindlessArrayUpdateCommand &>(command).handle(), true);
     return;
   }
   case Command::Tag::ACCEL_BUILD: {

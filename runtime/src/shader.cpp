@@ -18,6 +18,8 @@ void encode_captures(ShaderDispatchCommand &command,
                             capture.size_bytes, capture.stride, true);
     else if (capture.tag == CapturedResource::Tag::ACCEL)
       command.encode_accel(capture.handle, true);
+    else if (capture.tag == CapturedResource::Tag::BINDLESS)
+      command.encode_bindless(capture.handle, true);
     else
       command.encode_texture(capture.handle, true);
   }

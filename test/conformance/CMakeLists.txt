@@ -7,6 +7,7 @@ add_executable(luisa-conformance
   aggregates.cpp
   atomics.cpp
   barriers.cpp
+  bindless.cpp
   control_flow.cpp
   float.cpp
   functions.cpp

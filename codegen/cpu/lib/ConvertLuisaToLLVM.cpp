@@ -478,7 +478,8 @@ private:
     }
     if (isa<BindlessBufferReadOp, BindlessBufferSizeOp, BindlessSampleOp,
             BindlessReadOp, BindlessSizeOp>(op)) {
-      op->emitOpError("is not supported by the CPU code generator yet");
+      op->emitOpError("reaches the CPU code generator unlowered: run luisa-lower-bindless "
+                      "first (the backend does)");
       return WalkResult::interrupt();
     }
     return WalkResult::advance();

@@ -536,8 +536,8 @@ LogicalResult Emitter::emitFunction(Operation *function) {
       parameters.push_back(pointerType(ref) + n);
     } else if (isa<BindlessType, AccelType>(type)) {
       return function->emitError()
-             << "OpenCL code generation does not support " << type
-             << " arguments yet";
+             << "OpenCL code generation takes no " << type
+             << " arguments: lower them first (luisa-lower-bindless, luisa-lower-ray-queries)";
     } else if (kernel && (isBool(type) || isHalf(type))) {
       // Kernel values arrive in their storage representation.
       parameters.push_back(storageType(type) + " " + n + "_storage");

@@ -563,8 +563,9 @@ LogicalResult Emitter::emitKernel(KernelOp op, KernelInfo &info) {
       members.push_back(uvec4);
       size = alignment = 16;
     } else if (isa<BindlessType, AccelType>(type)) {
-      return op.emitError() << "SPIR-V code generation does not support " << type
-                            << " arguments yet";
+      return op.emitError() << "SPIR-V code generation takes no " << type
+                            << " arguments: lower them first (luisa-lower-bindless, "
+                               "luisa-lower-ray-queries)";
     } else {
       TypeLayout layout = *getTypeLayout(type);
       arg.size = size = layout.size;
@@ -803,8 +804,9 @@ FailureOr<spv::Function *> Emitter::specialize(CallableOp callable, CallOp call)
       parameters.push_back(
           builder.makePointer(spv::StorageClassFunction, regType(ref.getPointee())));
     } else if (isa<BindlessType, AccelType>(type)) {
-      return callable.emitError() << "SPIR-V code generation does not support " << type
-                                  << " arguments yet";
+      return callable.emitError() << "SPIR-V code generation takes no " << type
+                                  << " arguments: lower them first (luisa-lower-bindless, "
+                                     "luisa-lower-ray-queries)";
     } else {
       parameters.push_back(regType(type));
     }

@@ -17,19 +17,11 @@
 #include "accel_traversal.h"
 #include "host_bvh.h"
 
+#include "device_library.h"
+
 #include "luisa/dsl/syntax.h"
-#include "luisa/ir/LuisaDialect.h"
-#include "luisa/ir/LuisaOps.h"
-#include "luisa/ir/ModuleIO.h"
 
-#include "mlir/Bytecode/BytecodeWriter.h"
-#include "mlir/IR/SymbolTable.h"
-#include "llvm/Support/MemoryBuffer.h"
-#include "llvm/Support/SourceMgr.h"
-#include "llvm/Support/raw_ostream.h"
 
-#include <mutex>
-#include <stdexcept>
 
 namespace luisa::compute::backend {
 
@@ -244,34 +236,10 @@ std::string record_library() {
     Float4x4 m = instance_transform(words, 0u);
     sink.write(0u, hit.t + ite(any, Expr<float>(1.f), 0.f) + m[0][0]);
   };
-  ShaderModule module = library.shader_module();
-
-  mlir::DialectRegistry registry;
-  luisa::ir::registerLuisaDialects(registry);
-  mlir::MLIRContext context{registry, mlir::MLIRContext::Threading::DISABLED};
-  llvm::SourceMgr sources;
-  sources.AddNewSourceBuffer(llvm::MemoryBuffer::getMemBuffer(module.bytecode, "accel_traversal",
-                                                              /*RequiresNullTerminator=*/false),
-                             llvm::SMLoc());
-  mlir::OwningOpRef<mlir::ModuleOp> parsed = luisa::ir::parseModule(sources, &context);
-  if (!parsed)
-    throw std::logic_error("the accel traversal library does not parse");
-  auto rename = [&](const detail::FunctionDefinition &function, llvm::StringRef name) {
-    auto callable = parsed->lookupSymbol<luisa::ir::CallableOp>(detail::name_of(function));
-    if (mlir::failed(mlir::SymbolTable::replaceAllSymbolUses(
-            callable, mlir::StringAttr::get(&context, name), *parsed)))
-      throw std::logic_error("cannot rename the accel traversal callables");
-    mlir::SymbolTable::setSymbolName(callable, name);
-  };
-  rename(*trace_closest.function(), "luisa.accel.trace_closest");
-  rename(*trace_any.function(), "luisa.accel.trace_any");
-  rename(*instance_transform.function(), "luisa.accel.instance_transform");
-  parsed->lookupSymbol<luisa::ir::KernelOp>(module.kernel_symbol).erase();
-  std::string bytecode;
-  llvm::raw_string_ostream os{bytecode};
-  if (mlir::failed(mlir::writeBytecodeToFile(*parsed, os)))
-    throw std::logic_error("cannot write the accel traversal library");
-  return bytecode;
+  return library_bytecode(library.shader_module(), {
+      {detail::name_of(*trace_closest.function()), "luisa.accel.trace_closest"},
+      {detail::name_of(*trace_any.function()), "luisa.accel.trace_any"},
+      {detail::name_of(*instance_transform.function()), "luisa.accel.instance_transform"}});
 }
 
 } // namespace

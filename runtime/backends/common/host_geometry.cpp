@@ -154,7 +154,7 @@ void HostGeometry::dispatch(uint64_t stream, CommandList &&list) {
         std::lock_guard lock{accel->mutex};
         if (accel->buffer == invalid_resource_handle)
           throw RuntimeError(where + " is an accel that was never built");
-        dispatch.bind_accel_storage(i, accel->buffer, accel->capacity * sizeof(BvhWord),
+        dispatch.bind_storage(i, accel->buffer, accel->capacity * sizeof(BvhWord),
                                     sizeof(BvhWord));
       }
       pending << std::move(command);

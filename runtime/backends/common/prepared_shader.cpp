@@ -24,7 +24,8 @@ mlir::DialectRegistry luisa_registry() {
 } // namespace
 
 PreparedShader::PreparedShader(const ShaderModule &module, const ShaderOption &option,
-                               const std::string *ray_query_library)
+                               const std::string *ray_query_library,
+                               const std::string *bindless_library)
     : _context{luisa_registry(), mlir::MLIRContext::Threading::DISABLED},
       _handler{&_context, [this](mlir::Diagnostic &d) {
                  llvm::raw_string_ostream os(_diagnostics);
@@ -48,17 +49,21 @@ PreparedShader::PreparedShader(const ShaderModule &module, const ShaderOption &o
     _display_name += " (defined at " + file.getFilename().str() + ":" +
                      std::to_string(file.getLine()) + ")";
 
-  if (ray_query_library) {
+  // The device libraries the module links, written in the DSL.
+  auto link = [&](const std::string *bytecode, const char *name, auto lower) {
+    if (!bytecode)
+      return;
     llvm::SourceMgr library_sources;
     library_sources.AddNewSourceBuffer(
-        llvm::MemoryBuffer::getMemBuffer(*ray_query_library, "accel_traversal",
-                                         /*RequiresNullTerminator=*/false),
+        llvm::MemoryBuffer::getMemBuffer(*bytecode, name, /*RequiresNullTerminator=*/false),
         llvm::SMLoc());
     mlir::OwningOpRef<mlir::ModuleOp> library = luisa::ir::parseModule(library_sources, &_context);
     std::string error;
-    if (!library || mlir::failed(luisa::ir::lowerRayQueries(*_module, *library, error)))
-      throw RuntimeError(where + ": cannot link the ray traversal: " + error + _diagnostics);
-  }
+    if (!library || mlir::failed(lower(*_module, *library, error)))
+      throw RuntimeError(where + ": cannot link the " + name + " library: " + error + _diagnostics);
+  };
+  link(ray_query_library, "ray traversal", luisa::ir::lowerRayQueries);
+  link(bindless_library, "bindless", luisa::ir::lowerBindless);
   std::vector<luisa::ir::TagSet> tag_sets;
   for (const ShaderTagSet &set : option.tag_sets)
     tag_sets.push_back({set.interface, std::vector<int64_t>(set.tags.begin(), set.tags.end())});

@@ -28,9 +28,11 @@ namespace luisa::compute::backend {
 class PreparedShader {
 public:
   /// With `ray_query_library` (MLIR bytecode, accel_traversal.h), ray
-  /// queries are lowered to calls of it before the pipeline runs.
+  /// queries are lowered to calls of it before the pipeline runs; with
+  /// `bindless_library` (bindless_heap.h), bindless arrays to heap reads.
   PreparedShader(const ShaderModule &module, const ShaderOption &option,
-                 const std::string *ray_query_library = nullptr);
+                 const std::string *ray_query_library = nullptr,
+                 const std::string *bindless_library = nullptr);
   PreparedShader(const PreparedShader &) = delete;
   PreparedShader &operator=(const PreparedShader &) = delete;
 

@@ -5,6 +5,7 @@
 
 #include <cstdlib>
 
+#include "../common/bindless_heap.h"
 #include "luisa/ir/LuisaDialect.h"
 #include "luisa/ir/LuisaOps.h"
 #include "luisa/ir/ModuleIO.h"
@@ -94,7 +95,7 @@ std::vector<ResourceUsage> CpuDevice::shader_argument_usage(uint64_t handle) con
 ResourceCreationInfo CpuDevice::create_shader(const ShaderModule &module,
                                               const ShaderOption &option) {
   std::string where = "kernel @" + module.kernel_symbol;
-  backend::PreparedShader prepared{module, option};
+  backend::PreparedShader prepared{module, option, nullptr, &backend::bindless_library()};
   mlir::ModuleOp ir = prepared.module();
   const std::string &diagnostics = prepared.diagnostics();
   auto shader = std::make_shared<CpuShader>();

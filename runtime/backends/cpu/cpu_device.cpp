@@ -243,6 +243,8 @@ void run_concurrently(std::vector<std::function<void()>> &jobs) {
 } // namespace
 
 void CpuDevice::dispatch(uint64_t stream_handle, CommandList &&list) {
+  if (_bindless->active())
+    _bindless->rewrite(list);
   std::shared_ptr<CpuStream> stream = _streams.find(stream_handle);
   if (!stream)
     throw RuntimeError("dispatch to a stream that was destroyed");
@@ -421,6 +423,9 @@ std::function<void()> CpuDevice::prepare(Command &command) {
     return prepare_mesh_build(static_cast<const MeshBuildCommand &>(command));
   case Command::Tag::ACCEL_BUILD:
     return prepare_accel_build(static_cast<const AccelBuildCommand &>(command));
+  case Command::Tag::BINDLESS_UPDATE:
+    // BindlessHeaps::rewrite takes them out of every list.
+    throw RuntimeError("a bindless array update reached the device queue");
   }
   throw RuntimeError("unknown command");
 }

@@ -17,6 +17,7 @@
 #include "luisa/codegen/cpu/CpuCodegen.h"
 #include "luisa/runtime/rhi/device_interface.h"
 #include "luisa/runtime/shader_cache.h"
+#include "../common/bindless_heap.h"
 #include "../common/resource_table.h"
 
 #include <atomic>
@@ -163,6 +164,10 @@ public:
                                       uint32_t width, uint32_t height,
                                       uint32_t depth) override;
   void destroy_texture(uint64_t handle) noexcept override;
+  ResourceCreationInfo create_bindless_array(size_t size) override {
+    return _bindless->create(size);
+  }
+  void destroy_bindless_array(uint64_t handle) noexcept override { _bindless->destroy(handle); }
   ResourceCreationInfo create_mesh() override;
   void destroy_mesh(uint64_t handle) noexcept override;
   ResourceCreationInfo create_accel() override;
@@ -197,6 +202,9 @@ private:
   std::function<void()> prepare_accel_build(const AccelBuildCommand &command);
 
   uint64_t next_handle() noexcept { return _next_handle.fetch_add(1); }
+  /// Bindless arrays as packed heaps (bindless_heap.h).
+  std::unique_ptr<backend::BindlessHeaps> _bindless =
+      std::make_unique<backend::BindlessHeaps>(*this, [this] { return next_handle(); });
 
   /// Commands and layers of every list dispatched (statistics()).
   std::atomic<uint64_t> _scheduled_commands{0}, _scheduled_layers{0};

@@ -12,6 +12,7 @@
 #include "prepared_shader.h"
 
 #include "../common/accel_traversal.h"
+#include "../common/bindless_heap.h"
 #include "luisa/codegen/opencl/OpenCLCodegen.h"
 #include "luisa/ir/LuisaDialect.h"
 #include "luisa/ir/LuisaOps.h"
@@ -247,7 +248,8 @@ cl_program OclDevice::build_program(const std::string &source,
 ResourceCreationInfo OclDevice::create_shader(const ShaderModule &module,
                                               const ShaderOption &option) {
   std::string where = "kernel @" + module.kernel_symbol;
-  backend::PreparedShader prepared{module, option, &backend::accel_traversal_library()};
+  backend::PreparedShader prepared{module, option, &backend::accel_traversal_library(),
+                                  &backend::bindless_library()};
   mlir::ModuleOp ir = prepared.module();
   const std::string &diagnostics = prepared.diagnostics();
   auto shader = std::make_shared<OclShader>();

@@ -667,6 +667,8 @@ std::vector<ResourceUsage> OclDevice::shader_argument_usage(uint64_t handle) con
 }
 
 void OclDevice::dispatch(uint64_t stream_handle, CommandList &&list) {
+  if (_bindless->active())
+    _bindless->rewrite(list);
   if (backend::HostGeometry::involved(list))
     _geometry->dispatch(stream_handle, std::move(list));
   else
@@ -954,6 +956,9 @@ OclStream::Enqueue OclDevice::prepare(Command &command) {
   case Command::Tag::ACCEL_BUILD:
     // HostGeometry::dispatch takes them out of every list.
     throw RuntimeError("a mesh or accel build reached the device queue");
+  case Command::Tag::BINDLESS_UPDATE:
+    // BindlessHeaps::rewrite takes them out of every list.
+    throw RuntimeError("a bindless array update reached the device queue");
   case Command::Tag::SHADER_DISPATCH:
     return prepare_dispatch(static_cast<ShaderDispatchCommand &>(command));
   }

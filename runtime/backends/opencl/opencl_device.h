@@ -24,6 +24,7 @@
 
 #include "luisa/runtime/rhi/device_interface.h"
 #include "luisa/runtime/shader_cache.h"
+#include "../common/bindless_heap.h"
 #include "../common/host_geometry.h"
 #include "../common/resource_table.h"
 
@@ -268,6 +269,11 @@ public:
                                       uint32_t width, uint32_t height,
                                       uint32_t depth) override;
   void destroy_texture(uint64_t handle) noexcept override;
+  /// Bindless arrays are packed heaps (bindless_heap.h).
+  ResourceCreationInfo create_bindless_array(size_t size) override {
+    return _bindless->create(size);
+  }
+  void destroy_bindless_array(uint64_t handle) noexcept override { _bindless->destroy(handle); }
   /// Meshes and accels are built on the host (host_geometry.h).
   ResourceCreationInfo create_mesh() override { return _geometry->create_mesh(); }
   void destroy_mesh(uint64_t handle) noexcept override { _geometry->destroy_mesh(handle); }
@@ -324,6 +330,8 @@ private:
   uint64_t next_handle() noexcept { return _next_handle.fetch_add(1); }
   /// A list without builds or accel arguments, validated and queued.
   void dispatch_now(uint64_t stream, CommandList &&list);
+  std::unique_ptr<backend::BindlessHeaps> _bindless =
+      std::make_unique<backend::BindlessHeaps>(*this, [this] { return next_handle(); });
   std::unique_ptr<backend::HostGeometry> _geometry = std::make_unique<backend::HostGeometry>(
       *this, [this](uint64_t stream, CommandList &&list) { dispatch_now(stream, std::move(list)); },
       [this] { return next_handle(); });

@@ -12,6 +12,7 @@
 #include "prepared_shader.h"
 
 #include "../common/accel_traversal.h"
+#include "../common/bindless_heap.h"
 #include "luisa/codegen/spirv/SpirvCodegen.h"
 #include "luisa/runtime/error.h"
 
@@ -41,7 +42,8 @@ VulkanArgument::Kind convert(luisa::spirv::ArgumentInfo::Kind kind) {
 
 ResourceCreationInfo VulkanDevice::create_shader(const ShaderModule &module,
                                                  const ShaderOption &option) {
-  backend::PreparedShader prepared{module, option, &backend::accel_traversal_library()};
+  backend::PreparedShader prepared{module, option, &backend::accel_traversal_library(),
+                                  &backend::bindless_library()};
   std::string failure = "cannot compile kernel " + prepared.display_name() + " for vulkan:";
   // spirv-opt would only add compile time: the drivers optimize themselves.
   luisa::spirv::CodegenOptions options;

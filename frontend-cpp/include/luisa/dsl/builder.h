@@ -157,6 +157,13 @@ enum class CallOp : uint16_t {
   TRACE_CLOSEST,
   TRACE_ANY,
   INSTANCE_TRANSFORM,
+  // Bindless arrays: (heap, slot, index) for buffer reads (the result type
+  // is the element's); (heap, slot, coordinate[, level]) for texture reads
+  // and samples; (heap, slot[, level]) for texture sizes.
+  BINDLESS_BUFFER_READ,
+  BINDLESS_READ,
+  BINDLESS_SAMPLE,
+  BINDLESS_SIZE,
   // Hints and synchronization.
   ASSUME,
   UNREACHABLE,
@@ -229,6 +236,10 @@ public:
   /// Calls a built-in; `type` is null for built-ins without a result.
   const Expression *call(const Type *type, CallOp op,
                          std::span<const Expression *const> arguments);
+  /// The element count of the buffer in a bindless slot, viewed as
+  /// elements of `element` (`luisa.bindless_buffer_size`).
+  const Expression *bindless_buffer_size(const Type *element, const Expression *heap,
+                                         const Expression *slot);
   /// Calls a recorded callable returning `type` (null for void).
   const Expression *call(const Type *type,
                          const std::shared_ptr<const FunctionDefinition> &callee,

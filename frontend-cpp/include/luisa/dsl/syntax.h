@@ -12,6 +12,7 @@
 #include "luisa/dsl/func.h"
 #include "luisa/dsl/polymorphic.h"
 #include "luisa/dsl/resource.h"
+#include "luisa/dsl/bindless.h"
 #include "luisa/dsl/rtx.h"
 #include "luisa/dsl/stmt.h"
 #include "luisa/dsl/struct.h"

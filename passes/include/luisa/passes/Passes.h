@@ -61,6 +61,11 @@ takePassCounters();
 mlir::LogicalResult lowerRayQueries(mlir::ModuleOp module, mlir::ModuleOp library,
                                     std::string &error);
 
+/// What luisa-lower-bindless does, with the heap library given as a module
+/// (in the same context). On failure `error` says why.
+mlir::LogicalResult lowerBindless(mlir::ModuleOp module, mlir::ModuleOp library,
+                                  std::string &error);
+
 /// The named pipelines (docs/passes.md).
 void buildDefaultPipeline(mlir::OpPassManager &pm);
 void buildFastCompilePipeline(mlir::OpPassManager &pm);

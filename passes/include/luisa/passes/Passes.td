@@ -151,6 +151,27 @@ def LowerRayQueries : Pass<"luisa-lower-ray-queries", "::mlir::ModuleOp"> {
   ];
 }
 
+def LowerBindless : Pass<"luisa-lower-bindless", "::mlir::ModuleOp"> {
+  let summary = "read bindless arrays from the heap buffer backends bind";
+  let description = [{
+    Every `!luisa.bindless` parameter becomes the library callables' heap
+    type (`!luisa.buffer<i32>`: the words of runtime/backends/common/
+    bindless_heap.h); `luisa.bindless_buffer_read` becomes a call of
+    `@luisa.bindless.buffer_address` and, when the address is valid, reads
+    of the heap's words rebuilt into the element type in the memory layout
+    of docs/ir.md (zero otherwise); `luisa.bindless_buffer_size`,
+    `luisa.bindless_read`, `luisa.bindless_sample` and `luisa.bindless_size`
+    become calls of the library's callables, which are copied into the
+    module. A module without bindless arrays is left alone. Backends pass the
+    library recorded from the DSL (bindless_library.cpp) through
+    `lowerBindless`.
+  }];
+  let options = [
+    Option<"library", "library", "std::string", /*default=*/"\"\"",
+           "the luisa module file holding the heap callables">
+  ];
+}
+
 // The passes count what they change in plain counters and, with
 // `report=true`, say so in a remark: Debian's LLVM is built without
 // statistics (LLVM_ENABLE_STATS is off), so -mlir-pass-statistics prints an

@@ -11,6 +11,7 @@
 #pragma once
 
 #include "luisa/runtime/accel.h"
+#include "luisa/runtime/bindless.h"
 #include "luisa/runtime/buffer.h"
 #include "luisa/runtime/event.h"
 #include "luisa/runtime/image.h"
@@ -86,6 +87,10 @@ public:
   }
   [[nodiscard]] Accel create_accel() {
     return Accel{_impl, _impl->create_accel().handle};
+  }
+  /// A bindless array of `size` empty slots.
+  [[nodiscard]] BindlessArray create_bindless_array(size_t size) {
+    return BindlessArray{_impl, _impl->create_bindless_array(size).handle, size};
   }
 
   /// A stream; by default its command lists run in dependency layers

@@ -21,7 +21,7 @@ class CaptureProxy;
 /// moved-from or default-constructed resource is invalid.
 class Resource {
 public:
-  enum class Tag : uint8_t { BUFFER, TEXTURE, STREAM, SHADER, EVENT, MESH, ACCEL };
+  enum class Tag : uint8_t { BUFFER, TEXTURE, STREAM, SHADER, EVENT, MESH, ACCEL, BINDLESS };
 
   Resource() noexcept = default;
   Resource(std::shared_ptr<DeviceInterface> device, Tag tag,
@@ -80,6 +80,9 @@ private:
       break;
     case Tag::ACCEL:
       _device->destroy_accel(_handle);
+      break;
+    case Tag::BINDLESS:
+      _device->destroy_bindless_array(_handle);
       break;
     }
     _handle = invalid_resource_handle;

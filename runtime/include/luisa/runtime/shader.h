@@ -16,6 +16,7 @@
 #pragma once
 
 #include "luisa/runtime/accel.h"
+#include "luisa/runtime/bindless.h"
 #include "luisa/runtime/buffer.h"
 #include "luisa/runtime/image.h"
 
@@ -89,6 +90,14 @@ inline void encode_argument(ShaderDispatchCommand &command, size_t index,
     throw_invalid_argument(command.kernel_name(), index,
                            "an accel that was moved from or never created");
   command.encode_accel(accel.handle());
+}
+
+inline void encode_argument(ShaderDispatchCommand &command, size_t index,
+                            const BindlessArray &array) {
+  if (!array.valid())
+    throw_invalid_argument(command.kernel_name(), index,
+                           "a bindless array that was moved from or never created");
+  command.encode_bindless(array.handle());
 }
 
 /// Binds the resources the kernel captures, after its declared arguments.

@@ -33,6 +33,7 @@ public:
     SHADER_DISPATCH,
     MESH_BUILD,
     ACCEL_BUILD,
+    BINDLESS_UPDATE,
   };
   virtual ~Command() noexcept = default;
   [[nodiscard]] Tag tag() const noexcept { return _tag; }
@@ -140,7 +141,7 @@ enum class ResourceUsage : uint8_t { NONE = 0, READ = 1, WRITE = 2, READ_WRITE =
 class ShaderDispatchCommand final : public Command {
 public:
   struct Argument {
-    enum class Tag : uint8_t { BUFFER, TEXTURE, UNIFORM, ACCEL };
+    enum class Tag : uint8_t { BUFFER, TEXTURE, UNIFORM, ACCEL, BINDLESS };
     Tag tag;
     uint64_t handle = invalid_resource_handle;
     /// BUFFER: byte offset and size of the view, element stride.
@@ -171,9 +172,13 @@ public:
                           ResourceUsage::READ});
   }
   void encode_uniform(const void *data, size_t size, size_t alignment);
-  /// Backends that trace rays in the kernel (OpenCL, Vulkan) replace an
-  /// accel argument by the buffer that holds its flattened hierarchy.
-  void bind_accel_storage(size_t index, uint64_t buffer, size_t size, size_t stride) noexcept {
+  void encode_bindless(uint64_t handle, bool captured = false) {
+    _arguments.push_back({Argument::Tag::BINDLESS, handle, 0, 0, 0, captured,
+                          ResourceUsage::READ});
+  }
+  /// Backends replace an accel or bindless argument by the buffer that
+  /// holds its device form (a flattened hierarchy, a packed heap).
+  void bind_storage(size_t index, uint64_t buffer, size_t size, size_t stride) noexcept {
     Argument &arg = _arguments[index];
     arg.tag = Argument::Tag::BUFFER;
     arg.handle = buffer;
@@ -286,6 +291,51 @@ private:
   uint64_t _accel;
   AccelBuildRequest _request;
   std::vector<AccelInstance> _instances;
+};
+
+/// How a bindless texture slot is sampled: nearest texel or linear
+/// interpolation (bilinear for images, trilinear for volumes), and what
+/// coordinates outside [0, 1] address.
+struct Sampler {
+  enum class Filter : uint8_t { POINT, LINEAR };
+  enum class Address : uint8_t { REPEAT, CLAMP, MIRROR, ZERO };
+  Filter filter = Filter::POINT;
+  Address address = Address::CLAMP;
+  [[nodiscard]] static constexpr Sampler point(Address address = Address::CLAMP) noexcept {
+    return {Filter::POINT, address};
+  }
+  [[nodiscard]] static constexpr Sampler linear(Address address = Address::CLAMP) noexcept {
+    return {Filter::LINEAR, address};
+  }
+  [[nodiscard]] bool operator==(const Sampler &) const noexcept = default;
+};
+
+/// One slot change of a bindless array.
+struct BindlessModification {
+  enum class Kind : uint8_t { REMOVE, BUFFER, IMAGE, VOLUME };
+  size_t slot = 0;
+  Kind kind = Kind::REMOVE;
+  uint64_t handle = invalid_resource_handle;
+  /// Buffers: the view's byte range.
+  size_t offset_bytes = 0;
+  size_t size_bytes = 0;
+  /// Images and volumes: the sampler and the size in texels.
+  Sampler sampler;
+  uint32_t extent[3] = {0, 0, 0};
+};
+
+class BindlessArrayUpdateCommand final : public Command {
+public:
+  BindlessArrayUpdateCommand(uint64_t handle, std::vector<BindlessModification> modifications) noexcept
+      : Command{Tag::BINDLESS_UPDATE}, _handle{handle}, _modifications{std::move(modifications)} {}
+  [[nodiscard]] uint64_t handle() const noexcept { return _handle; }
+  [[nodiscard]] const std::vector<BindlessModification> &modifications() const noexcept {
+    return _modifications;
+  }
+
+private:
+  uint64_t _handle;
+  std::vector<BindlessModification> _modifications;
 };
 
 /// An ordered batch of commands; its callbacks run on the host after every

@@ -38,8 +38,9 @@ struct ResourceAccess {
   /// The resource's handle (0 for host memory).
   uint64_t handle = 0;
   /// [begin, end): bytes of a buffer, host addresses, or for a texture its
-  /// levels (the whole texture: [0, UINT64_MAX)); meshes and accels
-  /// (GEOMETRY) are accessed whole.
+  /// levels (the whole texture: [0, UINT64_MAX)); meshes, accels and
+  /// bindless arrays (GEOMETRY: what kernels reach through a handle of
+  /// their own) are accessed whole.
   uint64_t begin = 0;
   uint64_t end = 0;
   bool write = false;

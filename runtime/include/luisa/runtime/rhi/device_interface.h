@@ -39,7 +39,7 @@ struct ResourceCreationInfo {
 /// captured resource, after the declared ones, which every dispatch binds
 /// to this resource.
 struct CapturedResource {
-  enum class Tag : uint8_t { BUFFER, IMAGE, VOLUME, ACCEL };
+  enum class Tag : uint8_t { BUFFER, IMAGE, VOLUME, ACCEL, BINDLESS };
   Tag tag = Tag::BUFFER;
   uint64_t handle = invalid_resource_handle;
   /// Buffers: the captured view's byte range and element stride.
@@ -114,6 +114,10 @@ public:
   virtual void destroy_mesh(uint64_t handle) noexcept = 0;
   [[nodiscard]] virtual ResourceCreationInfo create_accel() = 0;
   virtual void destroy_accel(uint64_t handle) noexcept = 0;
+
+  /// A bindless array of `size` slots, all empty (bindless.h).
+  [[nodiscard]] virtual ResourceCreationInfo create_bindless_array(size_t size) = 0;
+  virtual void destroy_bindless_array(uint64_t handle) noexcept = 0;
 
   /// Streams of one device run concurrently; within a stream, command lists
   /// run in order, each list's commands in dependency layers.

@@ -1,0 +1,270 @@
+//===- LowerBindless.cpp - bindless arrays through a heap and a library ---===//
+//
+// luisa-lower-bindless: replaces !luisa.bindless by the heap buffer of
+// 32-bit words that backends bind in its place (runtime/backends/common/
+// bindless_heap.h), buffer reads by word reads rebuilt into the element type
+// (at the byte offset the library's buffer_address gives), and texture
+// reads, samples and sizes by calls of the library. See docs/passes.md.
+//
+//===----------------------------------------------------------------------===//
+
+#include "luisa/passes/Passes.h"
+
+#include "luisa/ir/Layout.h"
+#include "luisa/ir/LuisaOps.h"
+#include "luisa/ir/ModuleIO.h"
+
+#include "mlir/Dialect/Arith/IR/Arith.h"
+#include "mlir/Dialect/Vector/IR/VectorOps.h"
+#include "mlir/IR/Builders.h"
+#include "mlir/IR/SymbolTable.h"
+#include "llvm/Support/MemoryBuffer.h"
+#include "llvm/Support/SourceMgr.h"
+
+namespace luisa::ir {
+#define GEN_PASS_DEF_LOWERBINDLESS
+#include "luisa/passes/Passes.h.inc"
+} // namespace luisa::ir
+
+using namespace mlir;
+using namespace luisa::ir;
+
+namespace {
+
+constexpr llvm::StringLiteral kCallables[] = {
+    "luisa.bindless.buffer_address", "luisa.bindless.buffer_size", "luisa.bindless.read2d",
+    "luisa.bindless.read3d",         "luisa.bindless.sample2d",    "luisa.bindless.sample3d",
+    "luisa.bindless.size2d",         "luisa.bindless.size3d"};
+
+bool usesBindless(ModuleOp module) {
+  bool found = false;
+  module.walk([&](Operation *op) {
+    if (isa<BindlessBufferReadOp, BindlessBufferSizeOp, BindlessSampleOp, BindlessReadOp,
+            BindlessSizeOp>(op))
+      found = true;
+    if (auto function = dyn_cast<FunctionOpInterface>(op))
+      for (Type type : function.getArgumentTypes())
+        found |= isa<BindlessType>(type);
+    return found ? WalkResult::interrupt() : WalkResult::advance();
+  });
+  return found;
+}
+
+/// Builds values of any value type from the heap's 32-bit words at a byte
+/// offset, in the memory layout of docs/ir.md.
+class WordReader {
+public:
+  WordReader(OpBuilder &b, Location loc, Value heap) : b{b}, loc{loc}, heap{heap} {}
+
+  Value read(Type type, Value offset) {
+    if (auto vector = dyn_cast<VectorType>(type)) {
+      uint64_t stride = getTypeLayout(vector.getElementType())->size;
+      SmallVector<Value> lanes;
+      for (int64_t i = 0; i < vector.getNumElements(); ++i)
+        lanes.push_back(read(vector.getElementType(), add(offset, i * stride)));
+      return b.create<vector::FromElementsOp>(loc, vector, lanes);
+    }
+    if (auto matrix = dyn_cast<MatrixType>(type)) {
+      uint64_t stride = getTypeLayout(matrix.getColumnType())->size;
+      SmallVector<Value> columns;
+      for (unsigned c = 0; c < matrix.getDimension(); ++c)
+        columns.push_back(read(matrix.getColumnType(), add(offset, c * stride)));
+      return b.create<MakeOp>(loc, type, columns);
+    }
+    if (auto array = dyn_cast<ArrayType>(type)) {
+      uint64_t stride = getTypeLayout(array.getElementType())->size;
+      SmallVector<Value> elements;
+      for (uint64_t i = 0; i < array.getSize(); ++i)
+        elements.push_back(read(array.getElementType(), add(offset, i * stride)));
+      return b.create<MakeOp>(loc, type, elements);
+    }
+    if (auto structType = dyn_cast<StructType>(type)) {
+      SmallVector<Value> members;
+      for (auto [member, at] : llvm::zip(structType.getMembers(), getStructMemberOffsets(type)))
+        members.push_back(read(member, add(offset, at)));
+      return b.create<MakeOp>(loc, type, members);
+    }
+    return scalar(type, offset);
+  }
+
+private:
+  Value constant(int64_t v) {
+    return b.create<arith::ConstantOp>(loc, b.getI32IntegerAttr(int32_t(v)));
+  }
+  Value add(Value offset, uint64_t bytes) {
+    return bytes == 0 ? offset : b.create<arith::AddIOp>(loc, offset, constant(int64_t(bytes)));
+  }
+  Value word(Value offset) {
+    Value index = b.create<arith::ShRUIOp>(loc, offset, constant(2));
+    return b.create<BufferReadOp>(loc, b.getI32Type(), heap, index);
+  }
+  Value scalar(Type type, Value offset) {
+    unsigned bits = type.getIntOrFloatBitWidth();
+    if (bits == 64) {
+      auto wide = [&](Value v) { return b.create<arith::ExtUIOp>(loc, b.getI64Type(), v); };
+      Value lo = wide(word(offset)), hi = wide(word(add(offset, 4)));
+      Value shifted = b.create<arith::ShLIOp>(
+          loc, hi, b.create<arith::ConstantOp>(loc, b.getI64IntegerAttr(32)));
+      Value bits64 = b.create<arith::OrIOp>(loc, shifted, lo);
+      return type.isInteger(64) ? bits64 : b.create<arith::BitcastOp>(loc, type, bits64).getResult();
+    }
+    Value w = word(offset);
+    if (bits == 32)
+      return type.isInteger(32) ? w : b.create<arith::BitcastOp>(loc, type, w).getResult();
+    // Narrow scalars (bools are bytes) sit at their byte within the word.
+    Value shift = b.create<arith::MulIOp>(
+        loc, b.create<arith::AndIOp>(loc, offset, constant(3)), constant(8));
+    Value moved = b.create<arith::ShRUIOp>(loc, w, shift);
+    if (type.isInteger(1)) {
+      Value byte = b.create<arith::AndIOp>(loc, moved, constant(0xff));
+      return b.create<arith::CmpIOp>(loc, arith::CmpIPredicate::ne, byte, constant(0));
+    }
+    Type integer = b.getIntegerType(bits);
+    Value narrow = b.create<arith::TruncIOp>(loc, integer, moved);
+    return type.isInteger(bits) ? narrow : b.create<arith::BitcastOp>(loc, type, narrow).getResult();
+  }
+
+  OpBuilder &b;
+  Location loc;
+  Value heap;
+};
+
+} // namespace
+
+LogicalResult luisa::ir::lowerBindless(ModuleOp module, ModuleOp library, std::string &error) {
+  if (!usesBindless(module))
+    return success();
+  llvm::StringMap<CallableOp> callables;
+  for (llvm::StringRef name : kCallables) {
+    auto callable = library.lookupSymbol<CallableOp>(name);
+    if (!callable) {
+      error = "the bindless library lacks @" + name.str();
+      return failure();
+    }
+    callables[name] = callable;
+  }
+  Type heapType = callables["luisa.bindless.buffer_address"].getFunctionType().getInput(0);
+
+  SymbolTable symbols{module};
+  OpBuilder top{module.getContext()};
+  top.setInsertionPointToEnd(module.getBody());
+  for (Operation &op : library.getBody()->getOperations()) {
+    auto symbol = dyn_cast<SymbolOpInterface>(op);
+    if (symbol && !symbols.lookup(symbol.getName()))
+      top.clone(op);
+  }
+  SmallVector<Operation *> ops;
+  module.walk([&](Operation *op) {
+    if (isa<BindlessBufferReadOp, BindlessBufferSizeOp, BindlessSampleOp, BindlessReadOp,
+            BindlessSizeOp>(op))
+      ops.push_back(op);
+  });
+  for (Operation *op : ops) {
+    OpBuilder b{op};
+    Location loc = op->getLoc();
+    auto i32 = [&](int64_t v) {
+      return b.create<arith::ConstantOp>(loc, b.getI32IntegerAttr(int32_t(v))).getResult();
+    };
+    auto call = [&](llvm::StringRef name, ValueRange args) {
+      CallableOp callee = callables[name];
+      return b.create<CallOp>(loc, callee.getFunctionType().getResults(),
+                              FlatSymbolRefAttr::get(callee.getSymNameAttr()), args)
+          .getResult(0);
+    };
+    Value result;
+    if (auto read = dyn_cast<BindlessBufferReadOp>(op)) {
+      // Zero unless the slot holds a buffer with that element: the
+      // variable starts at zero, the read runs only for a valid address.
+      Type type = read.getType();
+      Value stride = i32(int64_t(getTypeLayout(type)->size));
+      Value address = call("luisa.bindless.buffer_address",
+                           {read.getBindless(), read.getSlot(), read.getIndex(), stride});
+      Value var = b.create<VarOp>(loc, type);
+      Value valid = b.create<arith::CmpIOp>(loc, arith::CmpIPredicate::ne, address, i32(-1));
+      auto guard = b.create<IfOp>(loc, valid);
+      {
+        OpBuilder inside(guard.getThenRegion().front().getTerminator());
+        WordReader reader{inside, loc, read.getBindless()};
+        inside.create<StoreOp>(loc, reader.read(type, address), var);
+      }
+      result = b.create<LoadOp>(loc, var);
+    } else if (auto size = dyn_cast<BindlessBufferSizeOp>(op)) {
+      Value stride = i32(int64_t(getTypeLayout(size.getElementType())->size));
+      result = call("luisa.bindless.buffer_size", {size.getBindless(), size.getSlot(), stride});
+    } else if (auto sample = dyn_cast<BindlessSampleOp>(op)) {
+      bool volume = cast<VectorType>(sample.getCoord().getType()).getNumElements() == 3;
+      Value level = sample.getLevel()
+                        ? sample.getLevel()
+                        : b.create<arith::ConstantOp>(loc, b.getF32FloatAttr(0.f)).getResult();
+      result = call(volume ? "luisa.bindless.sample3d" : "luisa.bindless.sample2d",
+                    {sample.getBindless(), sample.getSlot(), sample.getCoord(), level});
+    } else if (auto texel = dyn_cast<BindlessReadOp>(op)) {
+      bool volume = cast<VectorType>(texel.getCoord().getType()).getNumElements() == 3;
+      Value level = texel.getLevel() ? texel.getLevel() : i32(0);
+      result = call(volume ? "luisa.bindless.read3d" : "luisa.bindless.read2d",
+                    {texel.getBindless(), texel.getSlot(), texel.getCoord(), level});
+    } else {
+      auto extent = cast<BindlessSizeOp>(op);
+      bool volume = cast<VectorType>(extent.getType()).getNumElements() == 3;
+      Value level = extent.getLevel() ? extent.getLevel() : i32(0);
+      result = call(volume ? "luisa.bindless.size3d" : "luisa.bindless.size2d",
+                    {extent.getBindless(), extent.getSlot(), level});
+    }
+    op->getResult(0).replaceAllUsesWith(result);
+    op->erase();
+  }
+  // Retyped last: the ops' accessors above still see !luisa.bindless.
+  for (Operation &op : module.getBody()->getOperations()) {
+    auto function = dyn_cast<FunctionOpInterface>(op);
+    if (!function || function.isExternal())
+      continue;
+    SmallVector<Type> inputs(function.getArgumentTypes());
+    bool changed = false;
+    for (auto [index, type] : llvm::enumerate(inputs))
+      if (isa<BindlessType>(type)) {
+        type = heapType;
+        function.getArgument(index).setType(heapType);
+        changed = true;
+      }
+    if (changed)
+      function.setType(FunctionType::get(module.getContext(), inputs, function.getResultTypes()));
+  }
+
+  return success();
+}
+
+namespace {
+
+struct LowerBindlessPass : luisa::ir::impl::LowerBindlessBase<LowerBindlessPass> {
+  using LowerBindlessBase::LowerBindlessBase;
+
+  void runOnOperation() override {
+    ModuleOp module = getOperation();
+    if (!usesBindless(module))
+      return;
+    if (library.empty()) {
+      module.emitError("luisa-lower-bindless: the module uses bindless arrays; pass "
+                       "library=<file> with the heap callables");
+      return signalPassFailure();
+    }
+    auto buffer = llvm::MemoryBuffer::getFile(library, /*IsText=*/false,
+                                              /*RequiresNullTerminator=*/false);
+    if (!buffer) {
+      module.emitError("luisa-lower-bindless: cannot read the library '")
+          << library << "': " << buffer.getError().message();
+      return signalPassFailure();
+    }
+    llvm::SourceMgr sources;
+    sources.AddNewSourceBuffer(std::move(*buffer), llvm::SMLoc());
+    OwningOpRef<ModuleOp> parsed = parseModule(sources, module.getContext());
+    if (!parsed)
+      return signalPassFailure();
+    std::string message;
+    if (failed(lowerBindless(module, *parsed, message))) {
+      module.emitError("luisa-lower-bindless: ") << message;
+      return signalPassFailure();
+    }
+  }
+};
+
+} // namespace

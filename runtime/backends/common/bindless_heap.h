@@ -1,0 +1,97 @@
+//===- bindless_heap.h - bindless arrays as packed heaps --------*- C++ -*-===//
+//
+// How every backend implements bindless arrays, the same way on OpenCL 1.2
+// (which cannot index an array of buffers or images in a kernel), Vulkan and
+// the CPU: an array is one buffer of 32-bit words, the heap, holding a slot
+// table and a copy of every resource in a slot. Kernels receive the heap in
+// place of the array; luisa-lower-bindless rewrites their bindless ops into
+// reads of it and calls of a sampling library written once in the DSL
+// (bindless_library.cpp). The copies are kept current in stream order: a
+// command that uses an array is preceded by a copy of each resource in it
+// that a command has written since its last copy (buffers by a buffer copy,
+// textures by a packing kernel that stores their texels as float4).
+//
+// The heap, in words:
+//   0        slot count, 0, 0, 0
+//   4 + 8 s  slot s: kind (0 empty, 1 buffer, 2 image, 3 volume), offset
+//            (buffers: the data's byte offset; textures: its word offset),
+//            then buffers: size in bytes; textures: width, height, depth,
+//            sampler (filter | address << 1); the rest 0
+//   then     the data, each resource at a 16-byte boundary; textures as
+//            four words (the float bits of x, y, z, w) per texel, x fastest
+//
+//===----------------------------------------------------------------------===//
+
+#pragma once
+
+#include "luisa/runtime/rhi/device_interface.h"
+#include "resource_table.h"
+
+#include <atomic>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+namespace luisa::compute::backend {
+
+inline constexpr uint32_t kBindlessHeaderWords = 4;
+inline constexpr uint32_t kBindlessSlotWords = 8;
+
+/// The heap access and sampling callables as MLIR bytecode (the library
+/// luisa-lower-bindless links; bindless_library.cpp).
+[[nodiscard]] const std::string &bindless_library();
+
+class BindlessHeaps {
+public:
+  BindlessHeaps(DeviceInterface &device, std::function<uint64_t()> next_handle)
+      : _device{device}, _next_handle{std::move(next_handle)} {}
+  BindlessHeaps(const BindlessHeaps &) = delete;
+  BindlessHeaps &operator=(const BindlessHeaps &) = delete;
+
+  [[nodiscard]] ResourceCreationInfo create(size_t size);
+  void destroy(uint64_t handle) noexcept;
+
+  /// Rewrites `list` for the backend: updates become uploads of slot tables,
+  /// uses of arrays get the copies they need before them and the heap in
+  /// place of the array. Every list must pass through here while arrays
+  /// exist, so that writes to the resources in them are seen.
+  void rewrite(CommandList &list);
+  [[nodiscard]] bool active() const noexcept { return _count.load() != 0; }
+
+private:
+  struct Slot {
+    BindlessModification resource;
+    /// Byte offset and size of its copy in the heap.
+    size_t heap_offset = 0;
+    size_t heap_size = 0;
+    /// The resource's write count when it was last copied, plus one (0: never).
+    uint64_t copied = 0;
+  };
+  struct Array {
+    std::vector<Slot> slots;
+    uint64_t heap = invalid_resource_handle;
+    size_t heap_bytes = 0;
+    /// The slot table has changed since it was last uploaded.
+    bool table_dirty = true;
+  };
+
+  void apply(Array &array, const BindlessArrayUpdateCommand &command);
+  void prepare_use(Array &array, CommandList &out);
+  [[nodiscard]] uint64_t pack_shader(uint32_t dimension);
+
+  DeviceInterface &_device;
+  std::function<uint64_t()> _next_handle;
+  std::mutex _mutex;
+  std::unordered_map<uint64_t, Array> _arrays;
+  std::atomic<size_t> _count{0};
+  /// Writes seen per buffer or texture handle.
+  std::unordered_map<uint64_t, uint64_t> _writes;
+  /// The texture-packing kernels (2D, 3D), compiled on first use.
+  uint64_t _pack[2] = {invalid_resource_handle, invalid_resource_handle};
+  std::vector<ResourceUsage> _pack_usage[2];
+};
+
+} // namespace luisa::compute::backend

@@ -1,0 +1,390 @@
+//===- bindless.cpp - bindless arrays, texture sampling -------------------===//
+//
+// Buffers of any element type and textures in every float storage, read
+// through bindless arrays, against the host: texels decoded on the host
+// from the bytes uploaded (unorm, half, float; missing channels 0, 0, 0, 1),
+// sampled with the documented point and linear filters under each address
+// mode at coordinates inside and outside [0, 1]; empty and out-of-range
+// slots and indices read zero; writes after an update are seen.
+//
+//===----------------------------------------------------------------------===//
+
+#include "conformance.h"
+
+#include <gmock/gmock.h>
+
+#include <array>
+#include <cstring>
+#include <random>
+
+using namespace conformance;
+using ::testing::HasSubstr;
+
+namespace {
+
+struct Mixed {
+  bool flag;
+  half h;
+  int3 v;
+  double d;
+  std::array<float, 3> a;
+};
+
+} // namespace
+
+LUISA_STRUCT(Mixed, flag, h, v, d, a) {};
+
+namespace {
+
+using Texel = std::array<float, 4>;
+
+/// The texels of a float texture as kernels read them, decoded on the host
+/// from the bytes in `storage`.
+std::vector<Texel> decode(PixelStorage storage, const std::vector<std::byte> &bytes, size_t count) {
+  uint32_t channels = pixel_storage_channel_count(storage);
+  size_t texel_size = pixel_storage_size(storage), channel_size = texel_size / channels;
+  std::vector<Texel> texels(count);
+  for (size_t i = 0; i < count; ++i) {
+    Texel t{0.f, 0.f, 0.f, 1.f};
+    for (uint32_t c = 0; c < channels; ++c) {
+      const std::byte *p = bytes.data() + i * texel_size + c * channel_size;
+      if (storage <= PixelStorage::BYTE4) {
+        t[c] = float(uint8_t(*p)) / 255.f;
+      } else if (storage <= PixelStorage::SHORT4) {
+        uint16_t s;
+        std::memcpy(&s, p, 2);
+        t[c] = float(s) / 65535.f;
+      } else if (storage <= PixelStorage::HALF4) {
+        _Float16 s;
+        std::memcpy(&s, p, 2);
+        t[c] = float(s);
+      } else {
+        std::memcpy(&t[c], p, 4);
+      }
+    }
+    texels[i] = t;
+  }
+  return texels;
+}
+
+/// Random bytes for `count` texels; half and float channels get finite
+/// values in [-2, 2].
+std::vector<std::byte> random_texels(std::mt19937 &rng, PixelStorage storage, size_t count) {
+  std::vector<std::byte> bytes(count * pixel_storage_size(storage));
+  std::uniform_int_distribution<int> byte{0, 255};
+  std::uniform_real_distribution<float> value{-2.f, 2.f};
+  if (storage >= PixelStorage::HALF1 && storage <= PixelStorage::HALF4) {
+    for (size_t i = 0; i < bytes.size(); i += 2) {
+      auto h = _Float16(value(rng));
+      std::memcpy(bytes.data() + i, &h, 2);
+    }
+  } else if (storage >= PixelStorage::FLOAT1) {
+    for (size_t i = 0; i < bytes.size(); i += 4) {
+      float f = value(rng);
+      std::memcpy(bytes.data() + i, &f, 4);
+    }
+  } else {
+    for (std::byte &b : bytes)
+      b = std::byte(byte(rng));
+  }
+  return bytes;
+}
+
+int address(int i, int n, Sampler::Address mode, bool &inside) {
+  switch (mode) {
+  case Sampler::Address::REPEAT:
+    return ((i % n) + n) % n;
+  case Sampler::Address::MIRROR: {
+    int t = ((i % (2 * n)) + 2 * n) % (2 * n);
+    return t < n ? t : 2 * n - 1 - t;
+  }
+  case Sampler::Address::ZERO:
+    inside = inside && i >= 0 && i < n;
+    [[fallthrough]];
+  default:
+    return std::clamp(i, 0, n - 1);
+  }
+}
+
+/// The documented sampling on the host (bindless_library.cpp), in float
+/// with the kernel's order of operations.
+struct HostTexture {
+  std::vector<Texel> texels;
+  int w, h, d;
+  Sampler sampler;
+
+  Texel fetch(int x, int y, int z) const {
+    bool inside = true;
+    x = address(x, w, sampler.address, inside);
+    y = address(y, h, sampler.address, inside);
+    z = address(z, d, sampler.address, inside);
+    return inside ? texels[(size_t(z) * h + y) * w + x] : Texel{0.f, 0.f, 0.f, 0.f};
+  }
+  Texel sample(float u, float v, float s) const {
+    bool volume = d > 1;
+    if (sampler.filter == Sampler::Filter::POINT)
+      return fetch(int(std::floor(u * float(w))), int(std::floor(v * float(h))),
+                   volume ? int(std::floor(s * float(d))) : 0);
+    float px = u * float(w) - 0.5f, py = v * float(h) - 0.5f, pz = s * float(d) - 0.5f;
+    float x0 = std::floor(px), y0 = std::floor(py), z0 = std::floor(pz);
+    float fx = px - x0, fy = py - y0, fz = pz - z0;
+    int ix = int(x0), iy = int(y0), iz = volume ? int(z0) : 0;
+    auto bilinear = [&](int z) {
+      Texel t00 = fetch(ix, iy, z), t10 = fetch(ix + 1, iy, z);
+      Texel t01 = fetch(ix, iy + 1, z), t11 = fetch(ix + 1, iy + 1, z);
+      Texel r;
+      for (int c = 0; c < 4; ++c) {
+        float bottom = t00[c] * (1.f - fx) + t10[c] * fx;
+        float top = t01[c] * (1.f - fx) + t11[c] * fx;
+        r[c] = bottom * (1.f - fy) + top * fy;
+      }
+      return r;
+    };
+    if (!volume)
+      return bilinear(0);
+    Texel a = bilinear(iz), b = bilinear(iz + 1), r;
+    for (int c = 0; c < 4; ++c)
+      r[c] = a[c] * (1.f - fz) + b[c] * fz;
+    return r;
+  }
+};
+
+constexpr Sampler::Address kAddresses[] = {Sampler::Address::REPEAT, Sampler::Address::CLAMP,
+                                           Sampler::Address::MIRROR, Sampler::Address::ZERO};
+constexpr const char *kAddressNames[] = {"repeat", "clamp", "mirror", "zero"};
+
+/// Sample points: a grid over [-1.3, 2.3] (outside [0, 1] on both sides)
+/// with texel centres and edges among them.
+std::vector<float3> sample_points(uint32_t n, bool volume) {
+  std::vector<float3> points;
+  for (uint32_t k = 0; k < (volume ? n : 1u); ++k)
+    for (uint32_t j = 0; j < n; ++j)
+      for (uint32_t i = 0; i < n; ++i) {
+        auto at = [&](uint32_t t) { return -1.3f + 3.6f * float(t) / float(n - 1); };
+        points.push_back(float3{at(i), at(j), volume ? at(k) : 0.f});
+      }
+  return points;
+}
+
+} // namespace
+
+TEST_F(Conformance, BindlessBuffersOfAnyElementType) {
+  std::vector<float> floats{1.5f, -2.f, 3.25f};
+  std::vector<int> ints{7, -8, 9, 10};
+  std::vector<float3> vectors{{1, 2, 3}, {4, 5, 6}};
+  std::vector<Mixed> mixed{{true, half(1.5f), {1, -2, 3}, 0.1, {4.f, 5.f, 6.f}},
+                           {false, half(-0.25f), {7, 8, -9}, -1e300, {7.f, 8.f, 9.f}}};
+  Buffer<float> float_buffer = upload(floats);
+  Buffer<int> int_buffer = upload(ints);
+  Buffer<float3> vector_buffer = upload(vectors);
+  Buffer<Mixed> mixed_buffer = upload(mixed);
+  BindlessArray heap = device().create_bindless_array(8);
+  heap.emplace_on_update(0, float_buffer);
+  heap.emplace_on_update(1, int_buffer.view(1, 3));  // a view: -8, 9, 10
+  heap.emplace_on_update(2, vector_buffer);
+  heap.emplace_on_update(3, mixed_buffer);
+  heap.emplace_on_update(5, float_buffer);
+  heap.remove_on_update(5);
+
+  struct Out {
+    float f[4];
+    int i[4];
+    float3 v[3];
+    uint sizes[6];
+  };
+  Kernel1D read = [](BindlessVar heap, BufferVar<float> f, BufferVar<int> i, BufferVar<float3> v,
+                     BufferVar<uint> sizes, BufferVar<Mixed> m) {
+    $for (k, 0u, 4u) {
+      f.write(k, heap.buffer<float>(0u).read(k));  // k = 3 is past the end
+      i.write(k, heap.buffer<int>(1u).read(k));
+    };
+    $for (k, 0u, 3u) { v.write(k, heap.buffer<float3>(2u).read(k)); };
+    m.write(0u, heap.buffer<Mixed>(3u).read(0u));
+    m.write(1u, heap.buffer<Mixed>(3u).read(1u));
+    m.write(2u, heap.buffer<Mixed>(4u).read(0u));   // an empty slot
+    m.write(3u, heap.buffer<Mixed>(100u).read(0u)); // past the last slot
+    sizes.write(0u, heap.buffer<float>(0u).size());
+    sizes.write(1u, heap.buffer<int>(1u).size());
+    sizes.write(2u, heap.buffer<float3>(2u).size());
+    sizes.write(3u, heap.buffer<Mixed>(3u).size());
+    sizes.write(4u, heap.buffer<float>(5u).size());   // removed
+    sizes.write(5u, heap.buffer<uint2>(0u).size());   // 12 bytes: one whole uint2
+  };
+  auto shader = device().compile(read);
+  Buffer<float> f = zeros<float>(4);
+  Buffer<int> i = zeros<int>(4);
+  Buffer<float3> v = zeros<float3>(3);
+  Buffer<uint> sizes = zeros<uint>(6);
+  Buffer<Mixed> m = zeros<Mixed>(4);
+  stream() << heap.update() << shader(heap, f, i, v, sizes, m).dispatch(1);
+  EXPECT_EQ(download(f), (std::vector<float>{1.5f, -2.f, 3.25f, 0.f}));
+  EXPECT_EQ(download(i), (std::vector<int>{-8, 9, 10, 0}));
+  std::vector<float3> got_v = download(v);
+  for (int k = 0; k < 2; ++k)
+    for (int c = 0; c < 3; ++c)
+      EXPECT_EQ(got_v[k][c], vectors[k][c]);
+  EXPECT_EQ(got_v[2].x, 0.f);
+  EXPECT_EQ(download(sizes), (std::vector<uint>{3, 3, 2, 2, 0, 1}));
+  std::vector<Mixed> got_m = download(m);
+  for (int k = 0; k < 2; ++k) {
+    EXPECT_EQ(got_m[k].flag, mixed[k].flag);
+    EXPECT_EQ(float(got_m[k].h), float(mixed[k].h));
+    EXPECT_EQ(got_m[k].v.x, mixed[k].v.x);
+    EXPECT_EQ(got_m[k].v.z, mixed[k].v.z);
+    EXPECT_EQ(got_m[k].d, mixed[k].d);
+    EXPECT_EQ(got_m[k].a, mixed[k].a);
+  }
+  for (int k = 2; k < 4; ++k) {
+    EXPECT_FALSE(got_m[k].flag);
+    EXPECT_EQ(got_m[k].d, 0.0);
+  }
+
+  // Writes after the update are seen by the next use; so is a new slot.
+  floats = {10.f, 20.f, 30.f};
+  stream() << float_buffer.copy_from(floats.data()) << shader(heap, f, i, v, sizes, m).dispatch(1);
+  EXPECT_EQ(download(f), (std::vector<float>{10.f, 20.f, 30.f, 0.f}));
+  heap.emplace_on_update(0, int_buffer);
+  stream() << heap.update() << shader(heap, f, i, v, sizes, m).dispatch(1);
+  EXPECT_EQ(download(f)[0], std::bit_cast<float>(7));
+}
+
+TEST_F(Conformance, TextureSamplingInEveryStorageFilterAndAddressMode) {
+  std::mt19937 rng{21};
+  constexpr uint32_t w = 5, h = 3;
+  std::vector<float3> points = sample_points(23, false);
+  Kernel1D sample = [](BindlessVar heap, BufferVar<float3> points, BufferVar<float4> out) {
+    UInt i = dispatch_id().x;
+    Float3 p = points.read(i);
+    $for (slot, 0u, 8u) {
+      out.write(i * 8u + slot, heap.tex2d(slot).sample(p.xy()));
+    };
+  };
+  auto shader = device().compile(sample);
+  Buffer<float3> point_buffer = upload(points);
+  Buffer<float4> out = zeros<float4>(points.size() * 8);
+  for (PixelStorage storage :
+       {PixelStorage::BYTE1, PixelStorage::BYTE2, PixelStorage::BYTE4, PixelStorage::SHORT1,
+        PixelStorage::SHORT2, PixelStorage::SHORT4, PixelStorage::HALF1, PixelStorage::HALF2,
+        PixelStorage::HALF4, PixelStorage::FLOAT1, PixelStorage::FLOAT2, PixelStorage::FLOAT4}) {
+    Image<float> image = device().create_image<float>(storage, w, h);
+    std::vector<std::byte> bytes = random_texels(rng, storage, w * h);
+    BindlessArray heap = device().create_bindless_array(8);
+    std::vector<HostTexture> host;
+    for (uint32_t filter = 0; filter < 2; ++filter)
+      for (uint32_t a = 0; a < 4; ++a) {
+        Sampler sampler{filter ? Sampler::Filter::LINEAR : Sampler::Filter::POINT, kAddresses[a]};
+        heap.emplace_on_update(filter * 4 + a, image, sampler);
+        host.push_back({decode(storage, bytes, w * h), int(w), int(h), 1, sampler});
+      }
+    stream() << image.copy_from(bytes.data()) << heap.update()
+             << shader(heap, point_buffer, out).dispatch(uint32_t(points.size()));
+    std::vector<float4> got = download(out);
+    size_t failures = 0;
+    for (size_t i = 0; i < points.size(); ++i)
+      for (uint32_t slot = 0; slot < 8; ++slot) {
+        Texel want = host[slot].sample(points[i].x, points[i].y, 0.f);
+        for (int c = 0; c < 4; ++c)
+          if (std::abs(got[i * 8 + slot][c] - want[c]) > 1e-6f && ++failures <= 5)
+            ADD_FAILURE() << "storage " << int(storage) << ", "
+                          << (slot < 4 ? "point" : "linear") << " " << kAddressNames[slot % 4]
+                          << " at (" << points[i].x << ", " << points[i].y << ") channel " << c
+                          << ": " << got[i * 8 + slot][c] << ", want " << want[c];
+      }
+    EXPECT_EQ(failures, 0u) << "storage " << int(storage);
+  }
+}
+
+TEST_F(Conformance, VolumeSamplingIsTrilinear) {
+  std::mt19937 rng{22};
+  constexpr uint32_t w = 4, h = 3, d = 2;
+  std::vector<float3> points = sample_points(9, true);
+  Kernel1D sample = [](BindlessVar heap, BufferVar<float3> points, BufferVar<float4> out) {
+    UInt i = dispatch_id().x;
+    $for (slot, 0u, 8u) {
+      out.write(i * 8u + slot, heap.tex3d(slot).sample(points.read(i)));
+    };
+  };
+  auto shader = device().compile(sample);
+  for (PixelStorage storage : {PixelStorage::BYTE4, PixelStorage::HALF2, PixelStorage::FLOAT4}) {
+    Volume<float> volume = device().create_volume<float>(storage, w, h, d);
+    std::vector<std::byte> bytes = random_texels(rng, storage, w * h * d);
+    BindlessArray heap = device().create_bindless_array(8);
+    std::vector<HostTexture> host;
+    for (uint32_t filter = 0; filter < 2; ++filter)
+      for (uint32_t a = 0; a < 4; ++a) {
+        Sampler sampler{filter ? Sampler::Filter::LINEAR : Sampler::Filter::POINT, kAddresses[a]};
+        heap.emplace_on_update(filter * 4 + a, volume, sampler);
+        host.push_back({decode(storage, bytes, w * h * d), int(w), int(h), int(d), sampler});
+      }
+    Buffer<float3> point_buffer = upload(points);
+    Buffer<float4> out = zeros<float4>(points.size() * 8);
+    stream() << volume.copy_from(bytes.data()) << heap.update()
+             << shader(heap, point_buffer, out).dispatch(uint32_t(points.size()));
+    std::vector<float4> got = download(out);
+    size_t failures = 0;
+    for (size_t i = 0; i < points.size(); ++i)
+      for (uint32_t slot = 0; slot < 8; ++slot) {
+        Texel want = host[slot].sample(points[i].x, points[i].y, points[i].z);
+        for (int c = 0; c < 4; ++c)
+          if (std::abs(got[i * 8 + slot][c] - want[c]) > 1e-6f && ++failures <= 5)
+            ADD_FAILURE() << "volume storage " << int(storage) << " slot " << slot << " at ("
+                          << points[i].x << ", " << points[i].y << ", " << points[i].z
+                          << ") channel " << c << ": " << got[i * 8 + slot][c] << ", want "
+                          << want[c];
+      }
+    EXPECT_EQ(failures, 0u);
+  }
+}
+
+TEST_F(Conformance, BindlessTexelReadsSizesAndUpdates) {
+  constexpr uint32_t w = 4, h = 2;
+  Image<float> image = device().create_image<float>(PixelStorage::FLOAT4, w, h);
+  std::vector<float4> texels(w * h);
+  for (uint32_t i = 0; i < w * h; ++i)
+    texels[i] = float4{float(i), float(i) * 0.5f, -float(i), 1.f};
+  Buffer<float> unused = zeros<float>(1);
+  BindlessArray heap = device().create_bindless_array(4);
+  heap.emplace_on_update(0, image);
+  heap.emplace_on_update(1, unused);
+  Kernel1D read = [](BindlessVar heap, BufferVar<float4> out, BufferVar<uint2> sizes) {
+    Int i = cast<int>(dispatch_id().x);
+    Int2 p = make_int2(i % 5 - 1, i / 5 - 1);  // (-1..3, -1..2): some outside
+    out.write(dispatch_id().x, heap.tex2d(0u).read(p));
+    $if (i == 0) {
+      sizes.write(0u, heap.tex2d(0u).size());
+      sizes.write(1u, heap.tex2d(1u).size());  // a buffer slot
+      sizes.write(2u, heap.tex2d(3u).size());  // empty
+    };
+  };
+  auto shader = device().compile(read);
+  Buffer<float4> out = zeros<float4>(20);
+  Buffer<uint2> sizes = zeros<uint2>(3);
+  stream() << image.copy_from(texels.data()) << heap.update() << shader(heap, out, sizes).dispatch(20);
+  std::vector<float4> got = download(out);
+  for (int i = 0; i < 20; ++i) {
+    int x = i % 5 - 1, y = i / 5 - 1;
+    bool inside = x >= 0 && x < int(w) && y >= 0 && y < int(h);
+    for (int c = 0; c < 4; ++c)
+      EXPECT_EQ(got[i][c], inside ? texels[y * w + x][c] : 0.f) << x << ", " << y;
+  }
+  std::vector<uint2> got_sizes = download(sizes);
+  EXPECT_EQ(got_sizes[0].x, w);
+  EXPECT_EQ(got_sizes[0].y, h);
+  EXPECT_EQ(got_sizes[1].x, 0u);
+  EXPECT_EQ(got_sizes[2].y, 0u);
+
+  // A kernel writes the image; the next use of the array sees it.
+  Kernel2D fill = [](ImageFloat image) { image.write(dispatch_id().xy(), make_float4(42.f)); };
+  auto fill_shader = device().compile(fill);
+  stream() << fill_shader(image).dispatch(w, h) << shader(heap, out, sizes).dispatch(20);
+  EXPECT_EQ(download(out)[6].x, 42.f);  // (0, 0)
+
+  // Bad input.
+  EXPECT_THROW(heap.emplace_on_update(4, image), RuntimeError);
+  try {
+    heap.emplace_on_update(7, unused);
+    ADD_FAILURE() << "slot 7 of 4 accepted";
+  } catch (const RuntimeError &e) {
+    EXPECT_THAT(e.what(), HasSubstr("slot 7 is out of range (the array has 4 slots)"));
+  }
+}
