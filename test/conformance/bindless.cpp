@@ -112,6 +112,7 @@ struct HostTexture {
   std::vector<Texel> texels;
   int w, h, d;
   Sampler sampler;
+  bool volume = false;
 
   Texel fetch(int x, int y, int z) const {
     bool inside = true;
@@ -120,32 +121,49 @@ struct HostTexture {
     z = address(z, d, sampler.address, inside);
     return inside ? texels[(size_t(z) * h + y) * w + x] : Texel{0.f, 0.f, 0.f, 0.f};
   }
-  Texel sample(float u, float v, float s) const {
-    bool volume = d > 1;
-    if (sampler.filter == Sampler::Filter::POINT)
-      return fetch(int(std::floor(u * float(w))), int(std::floor(v * float(h))),
-                   volume ? int(std::floor(s * float(d))) : 0);
-    float px = u * float(w) - 0.5f, py = v * float(h) - 0.5f, pz = s * float(d) - 0.5f;
-    float x0 = std::floor(px), y0 = std::floor(py), z0 = std::floor(pz);
-    float fx = px - x0, fy = py - y0, fz = pz - z0;
-    int ix = int(x0), iy = int(y0), iz = volume ? int(z0) : 0;
-    auto bilinear = [&](int z) {
-      Texel t00 = fetch(ix, iy, z), t10 = fetch(ix + 1, iy, z);
-      Texel t01 = fetch(ix, iy + 1, z), t11 = fetch(ix + 1, iy + 1, z);
-      Texel r;
-      for (int c = 0; c < 4; ++c) {
-        float bottom = t00[c] * (1.f - fx) + t10[c] * fx;
-        float top = t01[c] * (1.f - fx) + t11[c] * fx;
-        r[c] = bottom * (1.f - fy) + top * fy;
+};
+
+/// A texture slot's levels and the documented sampling (bindless_library.cpp,
+/// sample()) on the host, in float with the kernel's order of operations.
+struct HostMips {
+  std::vector<HostTexture> levels;
+  Texel sample(float u, float v, float s, float level = 0.f) const {
+    const HostTexture &base = levels[0];
+    bool linear = base.sampler.filter == Sampler::Filter::LINEAR, volume = base.volume;
+    float top = float(levels.size() - 1);
+    float clamped = std::clamp(level, 0.f, top);
+    float below = linear ? std::floor(clamped) : std::floor(std::clamp(level + 0.5f, 0.f, top));
+    float t = linear ? clamped - below : 0.f;
+    int count = t > 0.f ? 2 : 1, corners = linear ? (volume ? 8 : 4) : 1;
+    Texel result{0.f, 0.f, 0.f, 0.f};
+    for (int k = 0; k < count; ++k) {
+      const HostTexture &l = levels[size_t(below) + k];
+      float p[3] = {u * float(l.w), v * float(l.h), s * float(l.d)};
+      if (linear)
+        for (float &x : p)
+          x -= 0.5f;
+      float f[3];
+      int i[3];
+      for (int a = 0; a < 3; ++a) {
+        float p0 = std::floor(p[a]);
+        f[a] = p[a] - p0;
+        i[a] = int(p0);
       }
-      return r;
-    };
-    if (!volume)
-      return bilinear(0);
-    Texel a = bilinear(iz), b = bilinear(iz + 1), r;
-    for (int c = 0; c < 4; ++c)
-      r[c] = a[c] * (1.f - fz) + b[c] * fz;
-    return r;
+      if (!volume)
+        i[2] = 0;
+      float level_weight = k == 0 ? 1.f - t : t;
+      for (int corner = 0; corner < corners; ++corner) {
+        int c[3] = {corner & 1, (corner >> 1) & 1, corner >> 2};
+        float w[3];
+        for (int a = 0; a < 3; ++a)
+          w[a] = c[a] == 1 ? f[a] : 1.f - f[a];
+        float weight = linear ? (volume ? w[0] * w[1] * w[2] : w[0] * w[1]) : 1.f;
+        Texel texel = l.fetch(i[0] + c[0], i[1] + c[1], i[2] + c[2]);
+        for (int ch = 0; ch < 4; ++ch)
+          result[ch] += texel[ch] * (weight * level_weight);
+      }
+    }
+    return result;
   }
 };
 
@@ -269,12 +287,12 @@ TEST_F(Conformance, TextureSamplingInEveryStorageFilterAndAddressMode) {
     Image<float> image = device().create_image<float>(storage, w, h);
     std::vector<std::byte> bytes = random_texels(rng, storage, w * h);
     BindlessArray heap = device().create_bindless_array(8);
-    std::vector<HostTexture> host;
+    std::vector<HostMips> host;
     for (uint32_t filter = 0; filter < 2; ++filter)
       for (uint32_t a = 0; a < 4; ++a) {
         Sampler sampler{filter ? Sampler::Filter::LINEAR : Sampler::Filter::POINT, kAddresses[a]};
         heap.emplace_on_update(filter * 4 + a, image, sampler);
-        host.push_back({decode(storage, bytes, w * h), int(w), int(h), 1, sampler});
+        host.push_back({{{decode(storage, bytes, w * h), int(w), int(h), 1, sampler}}});
       }
     stream() << image.copy_from(bytes.data()) << heap.update()
              << shader(heap, point_buffer, out).dispatch(uint32_t(points.size()));
@@ -309,12 +327,12 @@ TEST_F(Conformance, VolumeSamplingIsTrilinear) {
     Volume<float> volume = device().create_volume<float>(storage, w, h, d);
     std::vector<std::byte> bytes = random_texels(rng, storage, w * h * d);
     BindlessArray heap = device().create_bindless_array(8);
-    std::vector<HostTexture> host;
+    std::vector<HostMips> host;
     for (uint32_t filter = 0; filter < 2; ++filter)
       for (uint32_t a = 0; a < 4; ++a) {
         Sampler sampler{filter ? Sampler::Filter::LINEAR : Sampler::Filter::POINT, kAddresses[a]};
         heap.emplace_on_update(filter * 4 + a, volume, sampler);
-        host.push_back({decode(storage, bytes, w * h * d), int(w), int(h), int(d), sampler});
+        host.push_back({{{decode(storage, bytes, w * h * d), int(w), int(h), int(d), sampler, true}}});
       }
     Buffer<float3> point_buffer = upload(points);
     Buffer<float4> out = zeros<float4>(points.size() * 8);
@@ -387,4 +405,221 @@ TEST_F(Conformance, BindlessTexelReadsSizesAndUpdates) {
   } catch (const RuntimeError &e) {
     EXPECT_THAT(e.what(), HasSubstr("slot 7 is out of range (the array has 4 slots)"));
   }
+}
+
+namespace {
+
+/// The next mip level, as the heap's downsampling makes it.
+HostTexture downsample(const HostTexture &t) {
+  HostTexture next = t;
+  next.w = std::max(1, t.w >> 1);
+  next.h = std::max(1, t.h >> 1);
+  next.d = std::max(1, t.d >> 1);
+  next.texels.assign(size_t(next.w) * next.h * next.d, Texel{});
+  auto at = [&](int x, int y, int z) {
+    return t.texels[(size_t(std::min(z, t.d - 1)) * t.h + std::min(y, t.h - 1)) * t.w +
+                    std::min(x, t.w - 1)];
+  };
+  for (int z = 0; z < next.d; ++z)
+    for (int y = 0; y < next.h; ++y)
+      for (int x = 0; x < next.w; ++x) {
+        Texel &out = next.texels[(size_t(z) * next.h + y) * next.w + x];
+        for (int c = 0; c < 4; ++c) {
+          auto plane = [&](int z) {
+            return ((at(2 * x, 2 * y, z)[c] + at(2 * x + 1, 2 * y, z)[c]) +
+                    at(2 * x, 2 * y + 1, z)[c]) +
+                   at(2 * x + 1, 2 * y + 1, z)[c];
+          };
+          out[c] = t.volume ? (plane(2 * z) + plane(2 * z + 1)) * 0.125f : plane(2 * z) * 0.25f;
+        }
+      }
+  return next;
+}
+
+float srgb_to_linear(uint8_t byte) {
+  double c = double(byte) / 255.0;
+  return float(c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4));
+}
+
+} // namespace
+
+TEST_F(Conformance, MipLevelsAndSrgbDecoding) {
+  std::mt19937 rng{23};
+  constexpr uint32_t w = 13, h = 6;
+  Image<float> image = device().create_image<float>(PixelStorage::BYTE4, w, h);
+  std::vector<std::byte> bytes = random_texels(rng, PixelStorage::BYTE4, w * h);
+  std::vector<Texel> linear = decode(PixelStorage::BYTE4, bytes, w * h), srgb = linear;
+  for (size_t i = 0; i < srgb.size(); ++i)
+    for (int c = 0; c < 3; ++c)
+      srgb[i][c] = srgb_to_linear(uint8_t(bytes[4 * i + c]));
+  struct Case {
+    Sampler sampler;
+    TextureOptions options;
+  };
+  std::vector<Case> cases{{Sampler::point(Sampler::Address::REPEAT), {0, false}},
+                          {Sampler::linear(Sampler::Address::CLAMP), {0, false}},
+                          {Sampler::linear(Sampler::Address::MIRROR), {3, true}},
+                          {Sampler::point(Sampler::Address::ZERO), {1, true}}};
+  BindlessArray heap = device().create_bindless_array(cases.size());
+  std::vector<HostMips> host;
+  for (size_t k = 0; k < cases.size(); ++k) {
+    heap.emplace_on_update(k, image, cases[k].sampler, cases[k].options);
+    HostMips mips;
+    mips.levels.push_back({cases[k].options.srgb ? srgb : linear, int(w), int(h), 1, cases[k].sampler});
+    uint32_t levels = cases[k].options.mip_levels == 0 ? 4u : cases[k].options.mip_levels;
+    while (mips.levels.size() < levels)
+      mips.levels.push_back(downsample(mips.levels.back()));
+    host.push_back(std::move(mips));
+  }
+  EXPECT_EQ(host[0].levels.back().w, 1);  // 13x6, 6x3, 3x1, 1x1
+
+  std::vector<float3> points = sample_points(11, false);
+  const std::vector<float> levels{-1.f, 0.f, 0.3f, 1.f, 1.5f, 2.7f, 10.f};
+  // One call site (loops over levels and slots), so that lavapipe compiles
+  // the sampling library once, not once per case.
+  auto n_levels = uint32_t(levels.size()), n_cases = uint32_t(cases.size());
+  Kernel1D sample = [&](BindlessVar heap, BufferVar<float3> points, BufferVar<float> level_buffer,
+                        BufferVar<float4> out) {
+    UInt i = dispatch_id().x;
+    Float2 uv = points.read(i).xy();
+    $for (l, 0u, n_levels) {
+      $for (slot, 0u, n_cases) {
+        out.write((i * n_levels + l) * n_cases + slot,
+                  heap.tex2d(slot).sample(uv, level_buffer.read(l)));
+      };
+    };
+  };
+  Kernel1D read = [](BindlessVar heap, BufferVar<float4> texels, BufferVar<uint2> sizes) {
+    UInt i = dispatch_id().x;  // level i / 100, texel i % 100
+    UInt level = i / 100u, t = i % 100u;
+    texels.write(i, heap.tex2d(1u).read(make_uint2(t % 13u, t / 13u), level));
+    $if (t == 0u) { sizes.write(level, heap.tex2d(1u).size(level)); };
+  };
+  auto sample_shader = device().compile(sample);
+  auto read_shader = device().compile(read);
+  Buffer<float3> point_buffer = upload(points);
+  Buffer<float> level_buffer = upload(levels);
+  Buffer<float4> out = zeros<float4>(points.size() * levels.size() * cases.size());
+  Buffer<float4> texels = zeros<float4>(500);
+  Buffer<uint2> sizes = zeros<uint2>(5);
+  stream() << image.copy_from(bytes.data()) << heap.update()
+           << sample_shader(heap, point_buffer, level_buffer, out).dispatch(uint32_t(points.size()))
+           << read_shader(heap, texels, sizes).dispatch(500);
+  std::vector<float4> got = download(out);
+  size_t failures = 0;
+  for (size_t i = 0; i < points.size(); ++i)
+    for (size_t l = 0; l < levels.size(); ++l)
+      for (size_t k = 0; k < cases.size(); ++k) {
+        Texel want = host[k].sample(points[i].x, points[i].y, 0.f, levels[l]);
+        const float4 &g = got[(i * levels.size() + l) * cases.size() + k];
+        for (int c = 0; c < 4; ++c)
+          if (std::abs(g[c] - want[c]) > 1e-6f && ++failures <= 5)
+            ADD_FAILURE() << "case " << k << " level " << levels[l] << " at (" << points[i].x
+                          << ", " << points[i].y << ") channel " << c << ": " << g[c]
+                          << ", want " << want[c];
+      }
+  EXPECT_EQ(failures, 0u);
+
+  // Texels and sizes of each level; level 4 does not exist.
+  std::vector<float4> got_texels = download(texels);
+  std::vector<uint2> got_sizes = download(sizes);
+  for (uint32_t level = 0; level < 5; ++level) {
+    const HostTexture *t = level < 4 ? &host[1].levels[level] : nullptr;
+    EXPECT_EQ(got_sizes[level].x, t ? uint32_t(t->w) : 0u) << "level " << level;
+    EXPECT_EQ(got_sizes[level].y, t ? uint32_t(t->h) : 0u) << "level " << level;
+    for (uint32_t i = 0; i < 100; ++i) {
+      int x = int(i % 13), y = int(i / 13);
+      bool inside = t && x < t->w && y < t->h;
+      for (int c = 0; c < 4; ++c)
+        EXPECT_EQ(got_texels[level * 100 + i][c], inside ? t->texels[size_t(y) * t->w + x][c] : 0.f)
+            << "level " << level << " texel " << x << ", " << y;
+    }
+  }
+
+  // A volume's chain: 6x5x3, 3x2x1, 1x1x1, each texel the mean of 2x2x2.
+  Volume<float> volume = device().create_volume<float>(PixelStorage::FLOAT4, 6, 5, 3);
+  std::vector<std::byte> volume_bytes = random_texels(rng, PixelStorage::FLOAT4, 6 * 5 * 3);
+  Sampler trilinear = Sampler::linear(Sampler::Address::REPEAT);
+  BindlessArray volume_heap = device().create_bindless_array(1);
+  volume_heap.emplace_on_update(0, volume, trilinear, {0, false});
+  HostMips volume_mips;
+  volume_mips.levels.push_back(
+      {decode(PixelStorage::FLOAT4, volume_bytes, 6 * 5 * 3), 6, 5, 3, trilinear, true});
+  while (volume_mips.levels.size() < 3)
+    volume_mips.levels.push_back(downsample(volume_mips.levels.back()));
+  std::vector<float3> volume_points = sample_points(5, true);
+  Kernel1D sample_volume = [](BindlessVar heap, BufferVar<float3> points, BufferVar<float4> out) {
+    UInt i = dispatch_id().x;
+    $for (l, 0u, 4u) {
+      out.write(i * 4u + l, heap.tex3d(0u).sample(points.read(i), cast<float>(l) * 0.6f));
+    };
+  };
+  auto volume_shader = device().compile(sample_volume);
+  Buffer<float3> volume_point_buffer = upload(volume_points);
+  Buffer<float4> volume_out = zeros<float4>(volume_points.size() * 4);
+  stream() << volume.copy_from(volume_bytes.data()) << volume_heap.update()
+           << volume_shader(volume_heap, volume_point_buffer, volume_out)
+                  .dispatch(uint32_t(volume_points.size()));
+  std::vector<float4> got_volume = download(volume_out);
+  failures = 0;
+  for (size_t i = 0; i < volume_points.size(); ++i)
+    for (uint32_t l = 0; l < 4; ++l) {
+      Texel want = volume_mips.sample(volume_points[i].x, volume_points[i].y, volume_points[i].z,
+                                      float(l) * 0.6f);
+      for (int c = 0; c < 4; ++c)
+        if (std::abs(got_volume[i * 4 + l][c] - want[c]) > 1e-6f && ++failures <= 5)
+          ADD_FAILURE() << "volume level " << float(l) * 0.6f << " point " << i << " channel "
+                        << c << ": " << got_volume[i * 4 + l][c] << ", want " << want[c];
+    }
+  EXPECT_EQ(failures, 0u);
+
+  // Levels the application provides: 5x3 BYTE4, 2x1 HALF4, 1x1 FLOAT4.
+  Image<float> level0 = device().create_image<float>(PixelStorage::BYTE4, 5, 3);
+  Image<float> level1 = device().create_image<float>(PixelStorage::HALF4, 2, 1);
+  Image<float> level2 = device().create_image<float>(PixelStorage::FLOAT4, 1, 1);
+  std::vector<std::byte> bytes0 = random_texels(rng, PixelStorage::BYTE4, 15),
+                         bytes1 = random_texels(rng, PixelStorage::HALF4, 2),
+                         bytes2 = random_texels(rng, PixelStorage::FLOAT4, 1);
+  Sampler bilinear = Sampler::linear(Sampler::Address::MIRROR);
+  std::vector<ImageView<float>> views{level0.view(), level1.view(), level2.view()};
+  BindlessArray given = device().create_bindless_array(1);
+  given.emplace_on_update(0, views, bilinear);
+  HostMips given_mips{{{decode(PixelStorage::BYTE4, bytes0, 15), 5, 3, 1, bilinear},
+                       {decode(PixelStorage::HALF4, bytes1, 2), 2, 1, 1, bilinear},
+                       {decode(PixelStorage::FLOAT4, bytes2, 1), 1, 1, 1, bilinear}}};
+  Buffer<float4> given_out = zeros<float4>(points.size() * levels.size());
+  Kernel1D sample_given = [&](BindlessVar heap, BufferVar<float3> points, BufferVar<float> level_buffer,
+                              BufferVar<float4> out) {
+    UInt i = dispatch_id().x;
+    $for (l, 0u, n_levels) {
+      out.write(i * n_levels + l, heap.tex2d(0u).sample(points.read(i).xy(), level_buffer.read(l)));
+    };
+  };
+  auto given_shader = device().compile(sample_given);
+  stream() << level0.copy_from(bytes0.data()) << level1.copy_from(bytes1.data())
+           << level2.copy_from(bytes2.data()) << given.update()
+           << given_shader(given, point_buffer, level_buffer, given_out).dispatch(uint32_t(points.size()));
+  std::vector<float4> got_given = download(given_out);
+  failures = 0;
+  for (size_t i = 0; i < points.size(); ++i)
+    for (size_t l = 0; l < levels.size(); ++l) {
+      Texel want = given_mips.sample(points[i].x, points[i].y, 0.f, levels[l]);
+      for (int c = 0; c < 4; ++c)
+        if (std::abs(got_given[i * levels.size() + l][c] - want[c]) > 1e-6f && ++failures <= 5)
+          ADD_FAILURE() << "given levels, level " << levels[l] << " point " << i << " channel " << c
+                        << ": " << got_given[i * levels.size() + l][c] << ", want " << want[c];
+    }
+  EXPECT_EQ(failures, 0u);
+  // A level whose texels change is copied again at the next use.
+  std::vector<float4> white{float4{1.f, 1.f, 1.f, 1.f}};
+  stream() << level2.copy_from(white.data())
+           << given_shader(given, point_buffer, level_buffer, given_out).dispatch(uint32_t(points.size()));
+  EXPECT_NEAR(download(given_out)[6].x, 1.f, 1e-6f);  // level 10 clamps to level 2
+  std::vector<ImageView<float>> wrong{level0.view(), level2.view()};
+  EXPECT_THROW(given.emplace_on_update(0, wrong, bilinear), RuntimeError);
+
+  // Bad options.
+  Image<float> half_image = device().create_image<float>(PixelStorage::HALF4, 4, 4);
+  EXPECT_THROW(heap.emplace_on_update(0, half_image, Sampler{}, {1, true}), RuntimeError);
+  EXPECT_THROW(heap.emplace_on_update(0, half_image, Sampler{}, {4, false}), RuntimeError);
 }

@@ -7,11 +7,15 @@
 #include "luisa/runtime/rhi/command_scheduler.h"
 
 #include <algorithm>
+#include <array>
+#include <bit>
+#include <cmath>
 #include <cstring>
 
 namespace luisa::compute::backend {
 
 ShaderModule bindless_pack_module(uint32_t dimension);
+ShaderModule bindless_downsample_module();
 
 namespace {
 
@@ -19,8 +23,26 @@ constexpr size_t kAlignment = 16;
 
 size_t align_up(size_t bytes) { return (bytes + kAlignment - 1) / kAlignment * kAlignment; }
 
+std::array<uint32_t, 3> level_extent(const BindlessModification &m, uint32_t level) {
+  return {std::max(1u, m.extent[0] >> level), std::max(1u, m.extent[1] >> level),
+          std::max(1u, m.extent[2] >> level)};
+}
+
+size_t texel_count(std::array<uint32_t, 3> extent) {
+  return size_t(extent[0]) * extent[1] * extent[2];
+}
+
+/// Texels of every level of a texture slot.
 size_t texel_count(const BindlessModification &m) {
-  return size_t(m.extent[0]) * m.extent[1] * m.extent[2];
+  size_t count = 0;
+  for (uint32_t level = 0; level < m.options.mip_levels; ++level)
+    count += texel_count(level_extent(m, level));
+  return count;
+}
+
+float srgb_to_linear(uint32_t byte) {
+  double c = double(byte) / 255.0;
+  return float(c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4));
 }
 
 } // namespace
@@ -55,7 +77,8 @@ void BindlessHeaps::apply(Array &array, const BindlessArrayUpdateCommand &comman
     array.slots[m.slot] = Slot{m};
   }
   // The layout: slot records, then every resource at a 16-byte boundary.
-  size_t bytes = 4 * (kBindlessHeaderWords + kBindlessSlotWords * array.slots.size());
+  size_t bytes = 4 * (kBindlessHeaderWords + kBindlessSlotWords * array.slots.size() +
+                      kBindlessSrgbTableWords);
   for (Slot &slot : array.slots) {
     using Kind = BindlessModification::Kind;
     if (slot.resource.kind == Kind::REMOVE)
@@ -82,15 +105,14 @@ void BindlessHeaps::apply(Array &array, const BindlessArrayUpdateCommand &comman
   array.table_dirty = true;
 }
 
-uint64_t BindlessHeaps::pack_shader(uint32_t dimension) {
-  uint64_t &shader = _pack[dimension - 2];
-  if (shader == invalid_resource_handle) {
+BindlessHeaps::Kernel &BindlessHeaps::kernel(Kernel &k, const ShaderModule &module) {
+  if (k.shader == invalid_resource_handle) {
     ShaderOption option;
     option.bounds_checks = false;
-    shader = _device.create_shader(bindless_pack_module(dimension), option).handle;
-    _pack_usage[dimension - 2] = _device.shader_argument_usage(shader);
+    k.shader = _device.create_shader(module, option).handle;
+    k.usage = _device.shader_argument_usage(k.shader);
   }
-  return shader;
+  return k;
 }
 
 void BindlessHeaps::prepare_use(Array &array, CommandList &out) {
@@ -100,9 +122,12 @@ void BindlessHeaps::prepare_use(Array &array, CommandList &out) {
     apply(array, nothing);
   }
   if (array.table_dirty) {
-    auto table = std::make_shared<std::vector<uint32_t>>(kBindlessHeaderWords +
-                                                         kBindlessSlotWords * array.slots.size());
+    size_t srgb_table = kBindlessHeaderWords + kBindlessSlotWords * array.slots.size();
+    auto table = std::make_shared<std::vector<uint32_t>>(srgb_table + kBindlessSrgbTableWords);
     (*table)[0] = uint32_t(array.slots.size());
+    (*table)[1] = uint32_t(srgb_table);
+    for (uint32_t byte = 0; byte < kBindlessSrgbTableWords; ++byte)
+      (*table)[srgb_table + byte] = std::bit_cast<uint32_t>(srgb_to_linear(byte));
     for (size_t s = 0; s < array.slots.size(); ++s) {
       const Slot &slot = array.slots[s];
       uint32_t *record = table->data() + kBindlessHeaderWords + kBindlessSlotWords * s;
@@ -122,6 +147,8 @@ void BindlessHeaps::prepare_use(Array &array, CommandList &out) {
         std::copy(std::begin(slot.resource.extent), std::end(slot.resource.extent), record + 2);
         record[5] = uint32_t(slot.resource.sampler.filter) |
                     uint32_t(slot.resource.sampler.address) << 1;
+        record[6] = slot.resource.options.mip_levels;
+        record[7] = slot.resource.options.srgb ? 1u : 0u;
         break;
       }
     }
@@ -135,7 +162,10 @@ void BindlessHeaps::prepare_use(Array &array, CommandList &out) {
     const BindlessModification &r = slot.resource;
     if (r.kind == Kind::REMOVE)
       continue;
+    // The writes to every texture the slot copies (its levels too).
     uint64_t version = _writes[r.handle] + 1;
+    for (uint64_t level : r.levels)
+      version += _writes[level];
     if (slot.copied == version)
       continue;
     if (r.kind == Kind::BUFFER) {
@@ -144,17 +174,45 @@ void BindlessHeaps::prepare_use(Array &array, CommandList &out) {
                                                    slot.heap_offset, r.size_bytes);
     } else {
       uint32_t dimension = r.kind == Kind::IMAGE ? 2 : 3;
-      uint64_t shader = pack_shader(dimension);
-      auto pack = std::make_unique<ShaderDispatchCommand>(shader, "luisa_bindless_pack");
-      pack->encode_texture(r.handle);
-      pack->encode_buffer(array.heap, 0, array.heap_bytes, 4);
-      auto word_offset = uint32_t(slot.heap_offset / 4);
-      pack->encode_uniform(&word_offset, sizeof(word_offset), alignof(uint32_t));
-      const std::vector<ResourceUsage> &usage = _pack_usage[dimension - 2];
-      for (size_t i = 0; i < usage.size(); ++i)
-        pack->set_usage(i, usage[i]);
-      pack->set_dispatch_size({r.extent[0], r.extent[1], r.extent[2]});
-      out << std::move(pack);
+      const Kernel &pack_kernel = kernel(_pack[dimension - 2], bindless_pack_module(dimension));
+      auto pack_level = [&](uint64_t texture, size_t word_offset, std::array<uint32_t, 3> extent) {
+        auto pack = std::make_unique<ShaderDispatchCommand>(pack_kernel.shader, "luisa_bindless_pack");
+        pack->encode_texture(texture);
+        pack->encode_buffer(array.heap, 0, array.heap_bytes, 4);
+        uint32_t uniforms[3] = {uint32_t(word_offset), r.options.srgb ? 1u : 0u,
+                                uint32_t(kBindlessHeaderWords + kBindlessSlotWords * array.slots.size())};
+        for (uint32_t value : uniforms)
+          pack->encode_uniform(&value, sizeof(value), alignof(uint32_t));
+        for (size_t i = 0; i < pack_kernel.usage.size(); ++i)
+          pack->set_usage(i, pack_kernel.usage[i]);
+        pack->set_dispatch_size(extent);
+        out << std::move(pack);
+      };
+      pack_level(r.handle, slot.heap_offset / 4, level_extent(r, 0));
+      // Each further level: the application's texture, or made from the
+      // level before, in order (they conflict on the heap, so the scheduler
+      // keeps them in sequence).
+      size_t from_offset = slot.heap_offset / 4;
+      for (uint32_t level = 1; level < r.options.mip_levels; ++level) {
+        std::array<uint32_t, 3> from = level_extent(r, level - 1), to = level_extent(r, level);
+        size_t to_offset = from_offset + 4 * texel_count(from);
+        if (level - 1 < r.levels.size()) {
+          pack_level(r.levels[level - 1], to_offset, to);
+        } else {
+          const Kernel &downsample = kernel(_downsample, bindless_downsample_module());
+          auto mip = std::make_unique<ShaderDispatchCommand>(downsample.shader, "luisa_bindless_mip");
+          mip->encode_buffer(array.heap, 0, array.heap_bytes, 4);
+          uint32_t values[6] = {uint32_t(from_offset), uint32_t(to_offset), from[0], from[1],
+                                from[2], dimension == 3 ? 1u : 0u};
+          for (uint32_t value : values)
+            mip->encode_uniform(&value, sizeof(value), alignof(uint32_t));
+          for (size_t i = 0; i < downsample.usage.size(); ++i)
+            mip->set_usage(i, downsample.usage[i]);
+          mip->set_dispatch_size(to);
+          out << std::move(mip);
+        }
+        from_offset = to_offset;
+      }
     }
     slot.copied = version;
   }

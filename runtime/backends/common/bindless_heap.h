@@ -12,13 +12,15 @@
 // textures by a packing kernel that stores their texels as float4).
 //
 // The heap, in words:
-//   0        slot count, 0, 0, 0
+//   0        slot count, offset of the sRGB table, 0, 0
 //   4 + 8 s  slot s: kind (0 empty, 1 buffer, 2 image, 3 volume), offset
 //            (buffers: the data's byte offset; textures: its word offset),
 //            then buffers: size in bytes; textures: width, height, depth,
-//            sampler (filter | address << 1); the rest 0
+//            sampler (filter | address << 1), mip levels, flags (1: sRGB)
+//   then     256 words: the linear value (float bits) of each sRGB byte
 //   then     the data, each resource at a 16-byte boundary; textures as
-//            four words (the float bits of x, y, z, w) per texel, x fastest
+//            four words (the float bits of x, y, z, w) per texel, x fastest,
+//            level after level (each max(1, size >> level) texels a side)
 //
 //===----------------------------------------------------------------------===//
 
@@ -39,6 +41,7 @@ namespace luisa::compute::backend {
 
 inline constexpr uint32_t kBindlessHeaderWords = 4;
 inline constexpr uint32_t kBindlessSlotWords = 8;
+inline constexpr uint32_t kBindlessSrgbTableWords = 256;
 
 /// The heap access and sampling callables as MLIR bytecode (the library
 /// luisa-lower-bindless links; bindless_library.cpp).
@@ -80,7 +83,6 @@ private:
 
   void apply(Array &array, const BindlessArrayUpdateCommand &command);
   void prepare_use(Array &array, CommandList &out);
-  [[nodiscard]] uint64_t pack_shader(uint32_t dimension);
 
   DeviceInterface &_device;
   std::function<uint64_t()> _next_handle;
@@ -89,9 +91,15 @@ private:
   std::atomic<size_t> _count{0};
   /// Writes seen per buffer or texture handle.
   std::unordered_map<uint64_t, uint64_t> _writes;
-  /// The texture-packing kernels (2D, 3D), compiled on first use.
-  uint64_t _pack[2] = {invalid_resource_handle, invalid_resource_handle};
-  std::vector<ResourceUsage> _pack_usage[2];
+  /// The kernels that pack textures (2D, 3D) and generate mip levels,
+  /// compiled on first use.
+  struct Kernel {
+    uint64_t shader = invalid_resource_handle;
+    std::vector<ResourceUsage> usage;
+  };
+  Kernel _pack[2];
+  Kernel _downsample;
+  Kernel &kernel(Kernel &k, const ShaderModule &module);
 };
 
 } // namespace luisa::compute::backend

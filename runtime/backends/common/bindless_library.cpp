@@ -5,12 +5,11 @@
 // empty slots, slots of another kind and element indices past a buffer's
 // end read zero (sizes read 0); texel reads outside the texture read zero.
 //
-// Sampling: with a point filter the texel (floor(u w), floor(v h)); with a
-// linear one, x = u w - 1/2, y = v h - 1/2, the four texels around
-// (floor x, floor y) weighted by the fractions (eight for volumes), each
-// coordinate mapped by the slot's address mode: repeat (modulo the size),
-// clamp (to the edge texel), mirror (repeat with every other copy mirrored)
-// or zero (texels outside read as zero).
+// Sampling (what the host reference of test/conformance/bindless.cpp
+// replicates): see sample() below; coordinates map into a level by the
+// slot's address mode: repeat (modulo the size), clamp (to the edge texel),
+// mirror (repeat with every other copy mirrored) or zero (texels outside
+// read as zero).
 //
 //===----------------------------------------------------------------------===//
 
@@ -28,9 +27,9 @@ namespace {
 
 /// The words of slot `slot`'s record, or zeros for a slot past the end.
 struct SlotRecord {
-  UInt kind, offset, a, b, c, sampler;
+  UInt kind, offset, a, b, c, sampler, levels;
   SlotRecord(const BufferVar<uint> &heap, Expr<uint> slot)
-      : kind{0u}, offset{0u}, a{0u}, b{0u}, c{0u}, sampler{0u} {
+      : kind{0u}, offset{0u}, a{0u}, b{0u}, c{0u}, sampler{0u}, levels{0u} {
     $if (slot < heap.read(0u)) {
       UInt base = kBindlessHeaderWords + kBindlessSlotWords * slot;
       kind = heap.read(base);
@@ -39,9 +38,30 @@ struct SlotRecord {
       b = heap.read(base + 3u);
       c = heap.read(base + 4u);
       sampler = heap.read(base + 5u);
+      levels = heap.read(base + 6u);
     };
   }
 };
+
+/// One mip level of a texture slot: its texels' word offset and size.
+struct Level {
+  UInt offset, a, b, c;
+  /// Level `level` (< r.levels) of `r`.
+  Level(const SlotRecord &r, Expr<uint> level) : offset{r.offset}, a{r.a}, b{r.b}, c{r.c} {
+    $for (k, 0u, level) {
+      offset += 4u * a * b * c;
+      a = max(a >> 1u, 1u);
+      b = max(b >> 1u, 1u);
+      c = max(c >> 1u, 1u);
+    };
+  }
+};
+
+Float4 texel_at(const BufferVar<uint> &heap, const Level &l, Expr<uint3> p) {
+  UInt base = l.offset + 4u * ((p.z * l.b + p.y) * l.a + p.x);
+  return make_float4(as<float>(heap.read(base)), as<float>(heap.read(base + 1u)),
+                     as<float>(heap.read(base + 2u)), as<float>(heap.read(base + 3u)));
+}
 
 /// Maps texel coordinate `i` into [0, n) by address mode `mode`; `inside`
 /// turns false where the zero mode reads nothing.
@@ -59,46 +79,50 @@ Int address(Expr<int> i, Expr<int> n, Expr<uint> mode, Bool &inside) {
   return result;
 }
 
-/// The texel at (x, y, z) after addressing, or zero.
-Float4 fetch(const BufferVar<uint> &heap, const SlotRecord &r, Expr<int3> p) {
+/// The texel at (x, y, z) of a level after addressing, or zero.
+Float4 fetch(const BufferVar<uint> &heap, const Level &l, Expr<uint> mode, Expr<int3> p) {
   Bool inside = true;
-  Int x = address(p.x, cast<int>(r.a), r.sampler >> 1u, inside);
-  Int y = address(p.y, cast<int>(r.b), r.sampler >> 1u, inside);
-  Int z = address(p.z, cast<int>(r.c), r.sampler >> 1u, inside);
+  Int x = address(p.x, cast<int>(l.a), mode, inside);
+  Int y = address(p.y, cast<int>(l.b), mode, inside);
+  Int z = address(p.z, cast<int>(l.c), mode, inside);
   Float4 texel = make_float4(0.f);
-  $if (inside) {
-    UInt index = (cast<uint>(z) * r.b + cast<uint>(y)) * r.a + cast<uint>(x);
-    UInt base = r.offset + 4u * index;
-    texel = make_float4(as<float>(heap.read(base)), as<float>(heap.read(base + 1u)),
-                        as<float>(heap.read(base + 2u)), as<float>(heap.read(base + 3u)));
-  };
+  $if (inside) { texel = texel_at(heap, l, make_uint3(cast<uint>(x), cast<uint>(y), cast<uint>(z))); };
   return texel;
 }
 
-Float4 sample(const BufferVar<uint> &heap, const SlotRecord &r, Expr<float3> uvw, bool volume) {
-  Float3 extent = make_float3(cast<float>(r.a), cast<float>(r.b), cast<float>(r.c));
+/// Samples at mip level `level` (clamped to the levels): with a point
+/// filter the nearest level's texel (floor(u w), ...); with a linear one the
+/// two levels around `level`, weighted by its fraction, and in each the
+/// texels around (u w - 1/2, ...), weighted by the products of the
+/// coordinates' fractions. Weighted texels are summed in a fixed order
+/// (lower level first; corners x fastest), so that the host can replicate
+/// the result exactly. One fetch in two loops keeps the code small.
+Float4 sample(const BufferVar<uint> &heap, const SlotRecord &r, Expr<float3> uvw,
+              Expr<float> level, bool volume) {
+  Bool linear = (r.sampler & 1u) != 0u;
+  UInt mode = r.sampler >> 1u;
+  Float top = cast<float>(r.levels - 1u);
+  Float clamped = clamp(level, 0.f, top);
+  Float below = ite(linear, floor(clamped), floor(clamp(level + 0.5f, 0.f, top)));
+  Float t = ite(linear, clamped - below, 0.f);
+  UInt levels = ite(t > 0.f, Expr<uint>(2u), 1u);
+  UInt corners = ite(linear, Expr<uint>(volume ? 8u : 4u), 1u);
   Float4 result = make_float4(0.f);
-  $if ((r.sampler & 1u) == 0u) {
-    Float3 p = floor(uvw * extent);
-    result = fetch(heap, r, make_int3(cast<int>(p.x), cast<int>(p.y), volume ? cast<int>(p.z) : Expr<int>(0)));
-  } $else {
-    Float3 p = uvw * extent - 0.5f;
+  $for (k, 0u, levels) {
+    Level l{r, cast<uint>(below) + k};
+    Float3 extent = make_float3(cast<float>(l.a), cast<float>(l.b), cast<float>(l.c));
+    Float3 p = ite(linear, uvw * extent - 0.5f, uvw * extent);
     Float3 p0 = floor(p);
     Float3 f = p - p0;
     Int3 i = make_int3(cast<int>(p0.x), cast<int>(p0.y), volume ? cast<int>(p0.z) : Expr<int>(0));
-    auto bilinear = [&](Expr<int> z) {
-      Float4 t00 = fetch(heap, r, make_int3(i.x, i.y, z));
-      Float4 t10 = fetch(heap, r, make_int3(i.x + 1, i.y, z));
-      Float4 t01 = fetch(heap, r, make_int3(i.x, i.y + 1, z));
-      Float4 t11 = fetch(heap, r, make_int3(i.x + 1, i.y + 1, z));
-      Float4 bottom = t00 * (1.f - f.x) + t10 * f.x;
-      Float4 top = t01 * (1.f - f.x) + t11 * f.x;
-      return bottom * (1.f - f.y) + top * f.y;
+    Float level_weight = ite(k == 0u, 1.f - t, t);
+    $for (corner, 0u, corners) {
+      UInt3 c = make_uint3(corner & 1u, (corner >> 1u) & 1u, corner >> 2u);
+      Float3 w = ite(c == 1u, f, 1.f - f);
+      Float weight = ite(linear, volume ? w.x * w.y * w.z : w.x * w.y, 1.f);
+      Float4 texel = fetch(heap, l, mode, i + make_int3(c));
+      result += texel * (weight * level_weight);
     };
-    if (volume)
-      result = bilinear(i.z) * (1.f - f.z) + bilinear(i.z + 1) * f.z;
-    else
-      result = bilinear(Int{0});
   };
   return result;
 }
@@ -116,43 +140,52 @@ std::string record_library() {
     return ite(r.kind == 1u, r.a / stride, 0u);
   };
   auto texel_read = [](bool volume) {
-    return [volume](BufferVar<uint> heap, UInt slot, Int3 p) {
+    return [volume](BufferVar<uint> heap, UInt slot, Int3 p, Int level) {
       SlotRecord r{heap, slot};
       Float4 texel = make_float4(0.f);
-      $if (r.kind == (volume ? 3u : 2u) & p.x >= 0 & p.y >= 0 & p.z >= 0 &
-           cast<uint>(p.x) < r.a & cast<uint>(p.y) < r.b & cast<uint>(p.z) < r.c) {
-        UInt base = r.offset + 4u * ((cast<uint>(p.z) * r.b + cast<uint>(p.y)) * r.a + cast<uint>(p.x));
-        texel = make_float4(as<float>(heap.read(base)), as<float>(heap.read(base + 1u)),
-                            as<float>(heap.read(base + 2u)), as<float>(heap.read(base + 3u)));
+      $if (r.kind == (volume ? 3u : 2u) & level >= 0 & cast<uint>(level) < r.levels) {
+        Level l{r, cast<uint>(level)};
+        $if (p.x >= 0 & p.y >= 0 & p.z >= 0 & cast<uint>(p.x) < l.a & cast<uint>(p.y) < l.b &
+             cast<uint>(p.z) < l.c) {
+          texel = texel_at(heap, l, make_uint3(cast<uint>(p.x), cast<uint>(p.y), cast<uint>(p.z)));
+        };
       };
       return texel;
     };
   };
   Callable read2d = [&](BufferVar<uint> heap, UInt slot, Int2 p, Int level) {
-    return texel_read(false)(heap, slot, make_int3(p, 0));
+    return texel_read(false)(heap, slot, make_int3(p, 0), level);
   };
   Callable read3d = [&](BufferVar<uint> heap, UInt slot, Int3 p, Int level) {
-    return texel_read(true)(heap, slot, p);
+    return texel_read(true)(heap, slot, p, level);
   };
   Callable sample2d = [](BufferVar<uint> heap, UInt slot, Float2 uv, Float level) {
     SlotRecord r{heap, slot};
     Float4 result = make_float4(0.f);
-    $if (r.kind == 2u) { result = sample(heap, r, make_float3(uv, 0.f), false); };
+    $if (r.kind == 2u) { result = sample(heap, r, make_float3(uv, 0.f), level, false); };
     return result;
   };
   Callable sample3d = [](BufferVar<uint> heap, UInt slot, Float3 uvw, Float level) {
     SlotRecord r{heap, slot};
     Float4 result = make_float4(0.f);
-    $if (r.kind == 3u) { result = sample(heap, r, uvw, true); };
+    $if (r.kind == 3u) { result = sample(heap, r, uvw, level, true); };
     return result;
   };
-  Callable size2d = [](BufferVar<uint> heap, UInt slot, Int level) {
+  // The size of a level, (0, 0[, 0]) for another kind or a level past the last.
+  auto level_size = [](BufferVar<uint> heap, UInt slot, Int level, uint32_t kind) {
     SlotRecord r{heap, slot};
-    return ite(r.kind == 2u, make_int2(cast<int>(r.a), cast<int>(r.b)), make_int2(0));
+    Int3 size = make_int3(0);
+    $if (r.kind == kind & level >= 0 & cast<uint>(level) < r.levels) {
+      Level l{r, cast<uint>(level)};
+      size = make_int3(cast<int>(l.a), cast<int>(l.b), cast<int>(l.c));
+    };
+    return size;
   };
-  Callable size3d = [](BufferVar<uint> heap, UInt slot, Int level) {
-    SlotRecord r{heap, slot};
-    return ite(r.kind == 3u, make_int3(cast<int>(r.a), cast<int>(r.b), cast<int>(r.c)), make_int3(0));
+  Callable size2d = [&](BufferVar<uint> heap, UInt slot, Int level) {
+    return level_size(heap, slot, level, 2u).xy();
+  };
+  Callable size3d = [&](BufferVar<uint> heap, UInt slot, Int level) {
+    return level_size(heap, slot, level, 3u);
   };
   Kernel1D library = [&](BufferVar<uint> heap, BufferVar<float> sink) {
     UInt a = buffer_address(heap, 0u, 0u, 4u) + buffer_size(heap, 0u, 4u);
@@ -180,31 +213,63 @@ const std::string &bindless_library() {
 }
 
 /// The kernels that pack a float image or volume into a heap: one thread per
-/// texel, four words each.
+/// texel, four words each; sRGB colour channels through the heap's table.
 ShaderModule bindless_pack_module(uint32_t dimension) {
+  auto store = [](BufferVar<uint> &heap, Expr<uint> base, Float4 t, Expr<uint> srgb,
+                  Expr<uint> table) {
+    $if (srgb != 0u) {
+      for (int c = 0; c < 3; ++c) {
+        UInt byte = cast<uint>(round(t[c] * 255.f));
+        t[c] = as<float>(heap.read(table + byte));
+      }
+    };
+    for (uint32_t c = 0; c < 4; ++c)
+      heap.write(base + c, as<uint>(t[c]));
+  };
   if (dimension == 2) {
-    Kernel2D pack = [](ImageFloat image, BufferVar<uint> heap, UInt word_offset) {
+    Kernel2D pack = [&](ImageFloat image, BufferVar<uint> heap, UInt word_offset, UInt srgb,
+                        UInt table) {
       UInt2 p = dispatch_id().xy();
-      Float4 t = image.read(p);
-      UInt base = word_offset + 4u * (p.y * dispatch_size().x + p.x);
-      heap.write(base, as<uint>(t.x));
-      heap.write(base + 1u, as<uint>(t.y));
-      heap.write(base + 2u, as<uint>(t.z));
-      heap.write(base + 3u, as<uint>(t.w));
+      store(heap, word_offset + 4u * (p.y * dispatch_size().x + p.x), image.read(p), srgb, table);
     };
     return pack.shader_module();
   }
-  Kernel3D pack = [](VolumeVar<float> volume, BufferVar<uint> heap, UInt word_offset) {
+  Kernel3D pack = [&](VolumeVar<float> volume, BufferVar<uint> heap, UInt word_offset, UInt srgb,
+                      UInt table) {
     UInt3 p = dispatch_id();
     UInt3 n = dispatch_size();
-    Float4 t = volume.read(p);
-    UInt base = word_offset + 4u * ((p.z * n.y + p.y) * n.x + p.x);
-    heap.write(base, as<uint>(t.x));
-    heap.write(base + 1u, as<uint>(t.y));
-    heap.write(base + 2u, as<uint>(t.z));
-    heap.write(base + 3u, as<uint>(t.w));
+    store(heap, word_offset + 4u * ((p.z * n.y + p.y) * n.x + p.x), volume.read(p), srgb, table);
   };
   return pack.shader_module();
+}
+
+/// The kernel that makes a mip level from the one before: each texel the
+/// mean of the 2x2 (volumes 2x2x2) texels it covers, clamped at odd edges,
+/// summed in order: ((t00 + t10) + t01) + t11, then the next z.
+ShaderModule bindless_downsample_module() {
+  Kernel3D downsample = [](BufferVar<uint> heap, UInt from, UInt to, UInt w, UInt h, UInt d,
+                           UInt volume) {
+    UInt3 p = dispatch_id();
+    UInt3 n = dispatch_size();
+    auto texel = [&](Expr<uint> x, Expr<uint> y, Expr<uint> z) {
+      UInt base = from + 4u * ((min(z, d - 1u) * h + min(y, h - 1u)) * w + min(x, w - 1u));
+      return make_float4(as<float>(heap.read(base)), as<float>(heap.read(base + 1u)),
+                         as<float>(heap.read(base + 2u)), as<float>(heap.read(base + 3u)));
+    };
+    UInt x = 2u * p.x, y = 2u * p.y, z = 2u * p.z;
+    Float4 sum = ((texel(x, y, z) + texel(x + 1u, y, z)) + texel(x, y + 1u, z)) +
+                 texel(x + 1u, y + 1u, z);
+    Float4 mean = sum * 0.25f;
+    $if (volume != 0u) {
+      Float4 far = ((texel(x, y, z + 1u) + texel(x + 1u, y, z + 1u)) + texel(x, y + 1u, z + 1u)) +
+                   texel(x + 1u, y + 1u, z + 1u);
+      mean = (sum + far) * 0.125f;
+    };
+    UInt base = to + 4u * ((p.z * n.y + p.y) * n.x + p.x);
+    for (uint32_t c = 0; c < 4; ++c)
+      heap.write(base + c, as<uint>(mean[c]));
+  };
+  return downsample.shader_module();
 }
 
 } // namespace luisa::compute::backend

@@ -70,7 +70,17 @@ public:
     return call<float4>(CallOp::BINDLESS_SAMPLE, location, _heap, _slot,
                         Expr<coord_type>(uv).expression());
   }
-  /// The texel at integer coordinates, without filtering.
+  /// Samples mip level `level`: the nearest level with a point filter, a
+  /// blend of the two around it with a linear one (clamped to the levels).
+  template <typename C, typename L>
+    requires(std::convertible_to<C, Expr<coord_type>> && std::convertible_to<L, Expr<float>>)
+  [[nodiscard]] Expr<float4> sample(const C &uv, const L &level,
+                                    SourceLocation location = SourceLocation::current()) const {
+    return call<float4>(CallOp::BINDLESS_SAMPLE, location, _heap, _slot,
+                        Expr<coord_type>(uv).expression(), Expr<float>(level).expression());
+  }
+  /// The texel at integer coordinates of level 0, or of level `level`,
+  /// without filtering.
   template <typename C>
     requires(expr_like<C> && is_vector_v<expr_value_t<C>> && expr_value_t<C>::dimension == D &&
              std::is_integral_v<typename expr_value_t<C>::value_type>)
@@ -79,8 +89,25 @@ public:
     return call<float4>(CallOp::BINDLESS_READ, location, _heap, _slot,
                         convert<texel_coord_type>(coord));
   }
+  template <typename C, typename L>
+    requires(expr_like<C> && is_vector_v<expr_value_t<C>> && expr_value_t<C>::dimension == D &&
+             std::is_integral_v<typename expr_value_t<C>::value_type> && index_like<L>)
+  [[nodiscard]] Expr<float4> read(const C &coord, const L &level,
+                                  SourceLocation location = SourceLocation::current()) const {
+    return call<float4>(CallOp::BINDLESS_READ, location, _heap, _slot,
+                        convert<texel_coord_type>(coord), convert<int>(level));
+  }
+  /// The size in texels of level 0, or of level `level`.
   [[nodiscard]] Expr<Vector<uint, D>> size(SourceLocation location = SourceLocation::current()) const {
     Expr<texel_coord_type> extent = call<texel_coord_type>(CallOp::BINDLESS_SIZE, location, _heap, _slot);
+    return cast<Vector<uint, D>>(extent);
+  }
+  template <typename L>
+    requires index_like<L>
+  [[nodiscard]] Expr<Vector<uint, D>> size(const L &level,
+                                           SourceLocation location = SourceLocation::current()) const {
+    Expr<texel_coord_type> extent =
+        call<texel_coord_type>(CallOp::BINDLESS_SIZE, location, _heap, _slot, convert<int>(level));
     return cast<Vector<uint, D>>(extent);
   }
 

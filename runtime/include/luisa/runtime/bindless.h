@@ -6,7 +6,8 @@
 //
 //   BindlessArray heap = device.create_bindless_array(64);
 //   heap.emplace_on_update(0, vertices);                  // a buffer view
-//   heap.emplace_on_update(1, albedo, Sampler::linear()); // an image
+//   heap.emplace_on_update(1, albedo, Sampler::linear(), // an image with
+//                          {.mip_levels = 0, .srgb = true}); // mips, sRGB
 //   stream << heap.update() << shader(heap).dispatch(n);
 //
 // Changes are recorded on the host and take effect with the update command,
@@ -23,6 +24,8 @@
 #include "luisa/runtime/image.h"
 #include "luisa/runtime/resource.h"
 
+#include <algorithm>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -53,19 +56,47 @@ public:
   void emplace_on_update(size_t slot, const Buffer<T> &buffer) {
     emplace_on_update(slot, buffer.view());
   }
-  /// Slot `slot` references a float image or volume, sampled with `sampler`.
-  void emplace_on_update(size_t slot, const ImageView<float> &image, Sampler sampler = {}) {
-    emplace_texture(slot, image.valid(), image.handle(), {image.size().x, image.size().y, 1u}, 2,
-                    sampler);
+  /// Slot `slot` references a float image or volume, sampled with
+  /// `sampler`, with the mip levels and colour decoding of `options`.
+  void emplace_on_update(size_t slot, const ImageView<float> &image, Sampler sampler = {},
+                         TextureOptions options = {}) {
+    emplace_texture(slot, image.valid(), image.handle(), image.storage(),
+                    {image.size().x, image.size().y, 1u}, 2, sampler, options);
   }
-  void emplace_on_update(size_t slot, const Image<float> &image, Sampler sampler = {}) {
-    emplace_on_update(slot, image.view(), sampler);
+  void emplace_on_update(size_t slot, const Image<float> &image, Sampler sampler = {},
+                         TextureOptions options = {}) {
+    emplace_on_update(slot, image.view(), sampler, options);
   }
-  void emplace_on_update(size_t slot, const VolumeView<float> &volume, Sampler sampler = {}) {
-    emplace_texture(slot, volume.valid(), volume.handle(), volume.size(), 3, sampler);
+  void emplace_on_update(size_t slot, const VolumeView<float> &volume, Sampler sampler = {},
+                         TextureOptions options = {}) {
+    emplace_texture(slot, volume.valid(), volume.handle(), volume.storage(), volume.size(), 3,
+                    sampler, options);
   }
-  void emplace_on_update(size_t slot, const Volume<float> &volume, Sampler sampler = {}) {
-    emplace_on_update(slot, volume.view(), sampler);
+  void emplace_on_update(size_t slot, const Volume<float> &volume, Sampler sampler = {},
+                         TextureOptions options = {}) {
+    emplace_on_update(slot, volume.view(), sampler, options);
+  }
+  /// Slot `slot` references the mip levels `levels` (level 0 first, each
+  /// level max(1, size >> 1) of the one before, any float storage), sampled
+  /// with `sampler`; `srgb` as in TextureOptions, for every level.
+  void emplace_on_update(size_t slot, std::span<const ImageView<float>> levels, Sampler sampler,
+                         bool srgb = false) {
+    check(slot, !levels.empty(), "mip level list");
+    for (size_t l = 0; l < levels.size(); ++l) {
+      Vector<uint, 2> want{std::max(1u, levels[0].size().x >> l), std::max(1u, levels[0].size().y >> l)};
+      check(slot, levels[l].valid(), "mip level image");
+      if (levels[l].size().x != want.x || levels[l].size().y != want.y)
+        throw RuntimeError("bindless array: slot " + std::to_string(slot) + ": mip level " +
+                           std::to_string(l) + " is " + std::to_string(levels[l].size().x) + "x" +
+                           std::to_string(levels[l].size().y) + ", not " + std::to_string(want.x) +
+                           "x" + std::to_string(want.y));
+      if (srgb && levels[l].storage() > PixelStorage::BYTE4)
+        throw RuntimeError("bindless array: slot " + std::to_string(slot) + ": mip level " +
+                           std::to_string(l) + ": sRGB decoding needs an 8-bit unorm storage");
+    }
+    emplace_on_update(slot, levels[0], sampler, TextureOptions{uint32_t(levels.size()), srgb});
+    for (size_t l = 1; l < levels.size(); ++l)
+      _pending.back().levels.push_back(levels[l].handle());
   }
   /// Empties slot `slot`.
   void remove_on_update(size_t slot) {
@@ -94,10 +125,25 @@ private:
       throw RuntimeError("bindless array: slot " + std::to_string(slot) + ": the " + what +
                          " was moved from or never created");
   }
-  void emplace_texture(size_t slot, bool valid, uint64_t handle, Vector<uint, 3> extent,
-                       uint32_t dimension, Sampler sampler) {
+  void emplace_texture(size_t slot, bool valid, uint64_t handle, PixelStorage storage,
+                       Vector<uint, 3> extent, uint32_t dimension, Sampler sampler,
+                       TextureOptions options) {
     bool image = dimension == 2;
     check(slot, valid, image ? "image" : "volume");
+    if (options.srgb && storage > PixelStorage::BYTE4)
+      throw RuntimeError("bindless array: slot " + std::to_string(slot) +
+                         ": sRGB decoding needs an 8-bit unorm storage (BYTE1, BYTE2 or BYTE4)");
+    uint32_t largest = std::max({extent.x, extent.y, image ? 1u : extent.z});
+    uint32_t full_chain = 1;
+    while (largest >> full_chain)
+      ++full_chain;
+    if (options.mip_levels == 0)
+      options.mip_levels = full_chain;
+    if (options.mip_levels > full_chain)
+      throw RuntimeError("bindless array: slot " + std::to_string(slot) + ": " +
+                         std::to_string(options.mip_levels) + " mip levels, but a texture of " +
+                         std::to_string(largest) + " texels has at most " +
+                         std::to_string(full_chain));
     BindlessModification m;
     m.slot = slot;
     m.kind = image ? BindlessModification::Kind::IMAGE : BindlessModification::Kind::VOLUME;
@@ -106,6 +152,7 @@ private:
     m.extent[0] = extent.x;
     m.extent[1] = extent.y;
     m.extent[2] = extent.z;
+    m.options = options;
     _pending.push_back(m);
   }
 
