@@ -128,7 +128,7 @@ void traverse_mesh(const BufferVar<uint4> &words, Expr<uint> node_base, Expr<uin
 
   walk_tree(words, node_base, o, d, t_min, state, [&](Expr<uint4> lo, Expr<uint4> hi) {
     UInt count = hi.w >> 2u;
-    $for (p, lo.w, lo.w + count) {
+    $for (p, range(lo.w, lo.w + count).unroll(1)) {
       UInt base = triangle_base + 3u * p;
       UInt4 w0 = words.read(base);
       Float3 a = word_xyz(w0) - o;

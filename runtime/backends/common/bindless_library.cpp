@@ -48,7 +48,7 @@ struct Level {
   UInt offset, a, b, c;
   /// Level `level` (< r.levels) of `r`.
   Level(const SlotRecord &r, Expr<uint> level) : offset{r.offset}, a{r.a}, b{r.b}, c{r.c} {
-    $for (k, 0u, level) {
+    $for (k, range(0u, level).unroll(1)) {
       offset += 4u * a * b * c;
       a = max(a >> 1u, 1u);
       b = max(b >> 1u, 1u);
@@ -96,7 +96,10 @@ Float4 fetch(const BufferVar<uint> &heap, const Level &l, Expr<uint> mode, Expr<
 /// texels around (u w - 1/2, ...), weighted by the products of the
 /// coordinates' fractions. Weighted texels are summed in a fixed order
 /// (lower level first; corners x fastest), so that the host can replicate
-/// the result exactly. One fetch in two loops keeps the code small.
+/// the result exactly. One fetch in two loops that are never unrolled keeps
+/// the code small: drivers compile it once per call site (lavapipe took 40 s
+/// for a kernel of three inlined copies, and as long for an unroll-by-4
+/// pipeline).
 Float4 sample(const BufferVar<uint> &heap, const SlotRecord &r, Expr<float3> uvw,
               Expr<float> level, bool volume) {
   Bool linear = (r.sampler & 1u) != 0u;
@@ -108,7 +111,7 @@ Float4 sample(const BufferVar<uint> &heap, const SlotRecord &r, Expr<float3> uvw
   UInt levels = ite(t > 0.f, Expr<uint>(2u), 1u);
   UInt corners = ite(linear, Expr<uint>(volume ? 8u : 4u), 1u);
   Float4 result = make_float4(0.f);
-  $for (k, 0u, levels) {
+  $for (k, range(0u, levels).unroll(1)) {
     Level l{r, cast<uint>(below) + k};
     Float3 extent = make_float3(cast<float>(l.a), cast<float>(l.b), cast<float>(l.c));
     Float3 p = ite(linear, uvw * extent - 0.5f, uvw * extent);
@@ -116,7 +119,7 @@ Float4 sample(const BufferVar<uint> &heap, const SlotRecord &r, Expr<float3> uvw
     Float3 f = p - p0;
     Int3 i = make_int3(cast<int>(p0.x), cast<int>(p0.y), volume ? cast<int>(p0.z) : Expr<int>(0));
     Float level_weight = ite(k == 0u, 1.f - t, t);
-    $for (corner, 0u, corners) {
+    $for (corner, range(0u, corners).unroll(1)) {
       UInt3 c = make_uint3(corner & 1u, (corner >> 1u) & 1u, corner >> 2u);
       Float3 w = ite(c == 1u, f, 1.f - f);
       Float weight = ite(linear, volume ? w.x * w.y * w.z : w.x * w.y, 1.f);
