@@ -888,8 +888,9 @@ def Luisa_BindlessBufferReadOp : Luisa_Op<"bindless_buffer_read"> {
   let summary = "read an element of a buffer in a bindless slot";
   let description = [{
     Reads element `index` of the buffer in slot `slot`, viewing the buffer's
-    memory as elements of the result type. An empty slot or an index past the
-    end of the buffer is undefined behaviour.
+    memory as elements of the result type. An empty slot, a slot holding a
+    texture, a slot past the end or an index past the end of the buffer
+    reads zero.
 
     ```mlir
     %v = luisa.bindless_buffer_read %heap[%slot][%i] : vector<4xf32>
@@ -926,8 +927,9 @@ def Luisa_BindlessSampleOp : Luisa_Op<"bindless_sample"> {
     Samples the 2D (`vector<2xf32>` coordinates) or 3D (`vector<3xf32>`)
     texture in slot `slot` at normalized coordinates with the slot's sampler
     (filter and address mode). Without `level` the base level is sampled;
-    with it, the given mip level (fractional levels blend two levels under a
-    trilinear filter).
+    with it, the given mip level, clamped to the texture's levels (the
+    nearest under a point filter; fractional levels blend two levels under a
+    linear one). A slot without such a texture samples zero.
 
     ```mlir
     %c = luisa.bindless_sample %heap[%slot], %uv : vector<2xf32>
@@ -949,7 +951,9 @@ def Luisa_BindlessReadOp : Luisa_Op<"bindless_read"> {
   let summary = "read a texel of a texture in a bindless slot";
   let description = [{
     Reads the texel at integer coordinates of the 2D or 3D texture in slot
-    `slot`, at mip level `level` (0 when omitted), without filtering.
+    `slot`, at mip level `level` (0 when omitted), without filtering. A slot
+    without such a texture, a level past the last or coordinates outside
+    the level read zero.
 
     ```mlir
     %t = luisa.bindless_read %heap[%slot], %xy : vector<2xi32>
@@ -970,7 +974,8 @@ def Luisa_BindlessSizeOp : Luisa_Op<"bindless_size", [Pure]> {
   let summary = "size of a texture in a bindless slot";
   let description = [{
     The size in texels of mip level `level` (0 when omitted) of the 2D or 3D
-    texture in slot `slot`, chosen by the result type.
+    texture in slot `slot`, chosen by the result type; zero for a slot
+    without such a texture or a level past the last.
 
     ```mlir
     %wh = luisa.bindless_size %heap[%slot] : vector<2xi32>
@@ -1035,7 +1040,7 @@ def Luisa_InstanceTransformOp : Luisa_Op<"instance_transform"> {
   let summary = "object-to-world transform of an instance";
   let description = [{
     The affine transform of instance `index` as a 4×4 matrix whose last row is
-    (0, 0, 0, 1). An index past the instance count is undefined behaviour.
+    (0, 0, 0, 1). An index past the instance count gives the identity.
 
     ```mlir
     %m = luisa.instance_transform %accel[%inst]
