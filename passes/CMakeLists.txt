@@ -13,6 +13,7 @@ add_library(LuisaPasses
   lib/Devirtualize.cpp
   lib/LowerRayQueries.cpp
   lib/LowerBindless.cpp
+  lib/LibraryLinking.cpp
 )
 add_dependencies(LuisaPasses LuisaPassesIncGen)
 target_include_directories(LuisaPasses PUBLIC

@@ -10,16 +10,14 @@
 
 #include "luisa/passes/Passes.h"
 
+#include "LibraryLinking.h"
+
 #include "luisa/ir/Layout.h"
 #include "luisa/ir/LuisaOps.h"
-#include "luisa/ir/ModuleIO.h"
 
 #include "mlir/Dialect/Arith/IR/Arith.h"
 #include "mlir/Dialect/Vector/IR/VectorOps.h"
 #include "mlir/IR/Builders.h"
-#include "mlir/IR/SymbolTable.h"
-#include "llvm/Support/MemoryBuffer.h"
-#include "llvm/Support/SourceMgr.h"
 
 namespace luisa::ir {
 #define GEN_PASS_DEF_LOWERBINDLESS
@@ -31,30 +29,24 @@ using namespace luisa::ir;
 
 namespace {
 
-constexpr llvm::StringLiteral kCallables[] = {
-    "luisa.bindless.buffer_address", "luisa.bindless.buffer_size", "luisa.bindless.read2d",
-    "luisa.bindless.read3d",         "luisa.bindless.sample2d",    "luisa.bindless.sample3d",
+constexpr llvm::StringRef kCallables[] = {
+    "luisa.bindless.buffer_address", "luisa.bindless.buffer_size",
+    "luisa.bindless.read2d",         "luisa.bindless.read3d",
+    "luisa.bindless.sample2d",       "luisa.bindless.sample3d",
     "luisa.bindless.size2d",         "luisa.bindless.size3d"};
 
-bool usesBindless(ModuleOp module) {
-  bool found = false;
-  module.walk([&](Operation *op) {
-    if (isa<BindlessBufferReadOp, BindlessBufferSizeOp, BindlessSampleOp, BindlessReadOp,
-            BindlessSizeOp>(op))
-      found = true;
-    if (auto function = dyn_cast<FunctionOpInterface>(op))
-      for (Type type : function.getArgumentTypes())
-        found |= isa<BindlessType>(type);
-    return found ? WalkResult::interrupt() : WalkResult::advance();
-  });
-  return found;
+bool isBindlessOp(Operation *op) {
+  return isa<BindlessBufferReadOp, BindlessBufferSizeOp, BindlessSampleOp,
+             BindlessReadOp, BindlessSizeOp>(op);
 }
+bool isBindless(Type type) { return isa<BindlessType>(type); }
 
 /// Builds values of any value type from the heap's 32-bit words at a byte
 /// offset, in the memory layout of docs/ir.md.
 class WordReader {
 public:
-  WordReader(OpBuilder &b, Location loc, Value heap) : b{b}, loc{loc}, heap{heap} {}
+  WordReader(OpBuilder &b, Location loc, Value heap)
+      : b{b}, loc{loc}, heap{heap} {}
 
   Value read(Type type, Value offset) {
     if (auto vector = dyn_cast<VectorType>(type)) {
@@ -68,19 +60,22 @@ public:
       uint64_t stride = getTypeLayout(matrix.getColumnType())->size;
       SmallVector<Value> columns;
       for (unsigned c = 0; c < matrix.getDimension(); ++c)
-        columns.push_back(read(matrix.getColumnType(), add(offset, c * stride)));
+        columns.push_back(
+            read(matrix.getColumnType(), add(offset, c * stride)));
       return b.create<MakeOp>(loc, type, columns);
     }
     if (auto array = dyn_cast<ArrayType>(type)) {
       uint64_t stride = getTypeLayout(array.getElementType())->size;
       SmallVector<Value> elements;
       for (uint64_t i = 0; i < array.getSize(); ++i)
-        elements.push_back(read(array.getElementType(), add(offset, i * stride)));
+        elements.push_back(
+            read(array.getElementType(), add(offset, i * stride)));
       return b.create<MakeOp>(loc, type, elements);
     }
     if (auto structType = dyn_cast<StructType>(type)) {
       SmallVector<Value> members;
-      for (auto [member, at] : llvm::zip(structType.getMembers(), getStructMemberOffsets(type)))
+      for (auto [member, at] :
+           llvm::zip(structType.getMembers(), getStructMemberOffsets(type)))
         members.push_back(read(member, add(offset, at)));
       return b.create<MakeOp>(loc, type, members);
     }
@@ -92,7 +87,9 @@ private:
     return b.create<arith::ConstantOp>(loc, b.getI32IntegerAttr(int32_t(v)));
   }
   Value add(Value offset, uint64_t bytes) {
-    return bytes == 0 ? offset : b.create<arith::AddIOp>(loc, offset, constant(int64_t(bytes)));
+    return bytes == 0
+               ? offset
+               : b.create<arith::AddIOp>(loc, offset, constant(int64_t(bytes)));
   }
   Value word(Value offset) {
     Value index = b.create<arith::ShRUIOp>(loc, offset, constant(2));
@@ -101,27 +98,36 @@ private:
   Value scalar(Type type, Value offset) {
     unsigned bits = type.getIntOrFloatBitWidth();
     if (bits == 64) {
-      auto wide = [&](Value v) { return b.create<arith::ExtUIOp>(loc, b.getI64Type(), v); };
+      auto wide = [&](Value v) {
+        return b.create<arith::ExtUIOp>(loc, b.getI64Type(), v);
+      };
       Value lo = wide(word(offset)), hi = wide(word(add(offset, 4)));
       Value shifted = b.create<arith::ShLIOp>(
           loc, hi, b.create<arith::ConstantOp>(loc, b.getI64IntegerAttr(32)));
       Value bits64 = b.create<arith::OrIOp>(loc, shifted, lo);
-      return type.isInteger(64) ? bits64 : b.create<arith::BitcastOp>(loc, type, bits64).getResult();
+      return type.isInteger(64)
+                 ? bits64
+                 : b.create<arith::BitcastOp>(loc, type, bits64).getResult();
     }
     Value w = word(offset);
     if (bits == 32)
-      return type.isInteger(32) ? w : b.create<arith::BitcastOp>(loc, type, w).getResult();
+      return type.isInteger(32)
+                 ? w
+                 : b.create<arith::BitcastOp>(loc, type, w).getResult();
     // Narrow scalars (bools are bytes) sit at their byte within the word.
     Value shift = b.create<arith::MulIOp>(
         loc, b.create<arith::AndIOp>(loc, offset, constant(3)), constant(8));
     Value moved = b.create<arith::ShRUIOp>(loc, w, shift);
     if (type.isInteger(1)) {
       Value byte = b.create<arith::AndIOp>(loc, moved, constant(0xff));
-      return b.create<arith::CmpIOp>(loc, arith::CmpIPredicate::ne, byte, constant(0));
+      return b.create<arith::CmpIOp>(loc, arith::CmpIPredicate::ne, byte,
+                                     constant(0));
     }
     Type integer = b.getIntegerType(bits);
     Value narrow = b.create<arith::TruncIOp>(loc, integer, moved);
-    return type.isInteger(bits) ? narrow : b.create<arith::BitcastOp>(loc, type, narrow).getResult();
+    return type.isInteger(bits)
+               ? narrow
+               : b.create<arith::BitcastOp>(loc, type, narrow).getResult();
   }
 
   OpBuilder &b;
@@ -131,45 +137,31 @@ private:
 
 } // namespace
 
-LogicalResult luisa::ir::lowerBindless(ModuleOp module, ModuleOp library, std::string &error) {
-  if (!usesBindless(module))
+LogicalResult luisa::ir::lowerBindless(ModuleOp module, ModuleOp library,
+                                       std::string &error) {
+  if (!linking::usesResource(module, isBindlessOp, isBindless))
     return success();
   llvm::StringMap<CallableOp> callables;
-  for (llvm::StringRef name : kCallables) {
-    auto callable = library.lookupSymbol<CallableOp>(name);
-    if (!callable) {
-      error = "the bindless library lacks @" + name.str();
-      return failure();
-    }
-    callables[name] = callable;
-  }
-  Type heapType = callables["luisa.bindless.buffer_address"].getFunctionType().getInput(0);
+  if (failed(linking::findCallables(library, kCallables, "bindless", callables,
+                                    error)))
+    return failure();
+  Type heapType =
+      callables["luisa.bindless.buffer_address"].getFunctionType().getInput(0);
 
-  SymbolTable symbols{module};
-  OpBuilder top{module.getContext()};
-  top.setInsertionPointToEnd(module.getBody());
-  for (Operation &op : library.getBody()->getOperations()) {
-    auto symbol = dyn_cast<SymbolOpInterface>(op);
-    if (symbol && !symbols.lookup(symbol.getName()))
-      top.clone(op);
-  }
   SmallVector<Operation *> ops;
   module.walk([&](Operation *op) {
-    if (isa<BindlessBufferReadOp, BindlessBufferSizeOp, BindlessSampleOp, BindlessReadOp,
-            BindlessSizeOp>(op))
+    if (isBindlessOp(op))
       ops.push_back(op);
   });
   for (Operation *op : ops) {
     OpBuilder b{op};
     Location loc = op->getLoc();
     auto i32 = [&](int64_t v) {
-      return b.create<arith::ConstantOp>(loc, b.getI32IntegerAttr(int32_t(v))).getResult();
+      return b.create<arith::ConstantOp>(loc, b.getI32IntegerAttr(int32_t(v)))
+          .getResult();
     };
     auto call = [&](llvm::StringRef name, ValueRange args) {
-      CallableOp callee = callables[name];
-      return b.create<CallOp>(loc, callee.getFunctionType().getResults(),
-                              FlatSymbolRefAttr::get(callee.getSymNameAttr()), args)
-          .getResult(0);
+      return linking::callLibrary(b, loc, callables[name], args).getResult(0);
     };
     Value result;
     if (auto read = dyn_cast<BindlessBufferReadOp>(op)) {
@@ -177,10 +169,12 @@ LogicalResult luisa::ir::lowerBindless(ModuleOp module, ModuleOp library, std::s
       // variable starts at zero, the read runs only for a valid address.
       Type type = read.getType();
       Value stride = i32(int64_t(getTypeLayout(type)->size));
-      Value address = call("luisa.bindless.buffer_address",
-                           {read.getBindless(), read.getSlot(), read.getIndex(), stride});
+      Value address =
+          call("luisa.bindless.buffer_address",
+               {read.getBindless(), read.getSlot(), read.getIndex(), stride});
       Value var = b.create<VarOp>(loc, type);
-      Value valid = b.create<arith::CmpIOp>(loc, arith::CmpIPredicate::ne, address, i32(-1));
+      Value valid = b.create<arith::CmpIOp>(loc, arith::CmpIPredicate::ne,
+                                            address, i32(-1));
       auto guard = b.create<IfOp>(loc, valid);
       {
         OpBuilder inside(guard.getThenRegion().front().getTerminator());
@@ -190,19 +184,26 @@ LogicalResult luisa::ir::lowerBindless(ModuleOp module, ModuleOp library, std::s
       result = b.create<LoadOp>(loc, var);
     } else if (auto size = dyn_cast<BindlessBufferSizeOp>(op)) {
       Value stride = i32(int64_t(getTypeLayout(size.getElementType())->size));
-      result = call("luisa.bindless.buffer_size", {size.getBindless(), size.getSlot(), stride});
+      result = call("luisa.bindless.buffer_size",
+                    {size.getBindless(), size.getSlot(), stride});
     } else if (auto sample = dyn_cast<BindlessSampleOp>(op)) {
-      bool volume = cast<VectorType>(sample.getCoord().getType()).getNumElements() == 3;
-      Value level = sample.getLevel()
-                        ? sample.getLevel()
-                        : b.create<arith::ConstantOp>(loc, b.getF32FloatAttr(0.f)).getResult();
-      result = call(volume ? "luisa.bindless.sample3d" : "luisa.bindless.sample2d",
-                    {sample.getBindless(), sample.getSlot(), sample.getCoord(), level});
+      bool volume =
+          cast<VectorType>(sample.getCoord().getType()).getNumElements() == 3;
+      Value level =
+          sample.getLevel()
+              ? sample.getLevel()
+              : b.create<arith::ConstantOp>(loc, b.getF32FloatAttr(0.f))
+                    .getResult();
+      result = call(
+          volume ? "luisa.bindless.sample3d" : "luisa.bindless.sample2d",
+          {sample.getBindless(), sample.getSlot(), sample.getCoord(), level});
     } else if (auto texel = dyn_cast<BindlessReadOp>(op)) {
-      bool volume = cast<VectorType>(texel.getCoord().getType()).getNumElements() == 3;
+      bool volume =
+          cast<VectorType>(texel.getCoord().getType()).getNumElements() == 3;
       Value level = texel.getLevel() ? texel.getLevel() : i32(0);
-      result = call(volume ? "luisa.bindless.read3d" : "luisa.bindless.read2d",
-                    {texel.getBindless(), texel.getSlot(), texel.getCoord(), level});
+      result =
+          call(volume ? "luisa.bindless.read3d" : "luisa.bindless.read2d",
+               {texel.getBindless(), texel.getSlot(), texel.getCoord(), level});
     } else {
       auto extent = cast<BindlessSizeOp>(op);
       bool volume = cast<VectorType>(extent.getType()).getNumElements() == 3;
@@ -213,57 +214,26 @@ LogicalResult luisa::ir::lowerBindless(ModuleOp module, ModuleOp library, std::s
     op->getResult(0).replaceAllUsesWith(result);
     op->erase();
   }
-  // Retyped last: the ops' accessors above still see !luisa.bindless.
-  for (Operation &op : module.getBody()->getOperations()) {
-    auto function = dyn_cast<FunctionOpInterface>(op);
-    if (!function || function.isExternal())
-      continue;
-    SmallVector<Type> inputs(function.getArgumentTypes());
-    bool changed = false;
-    for (auto [index, type] : llvm::enumerate(inputs))
-      if (isa<BindlessType>(type)) {
-        type = heapType;
-        function.getArgument(index).setType(heapType);
-        changed = true;
-      }
-    if (changed)
-      function.setType(FunctionType::get(module.getContext(), inputs, function.getResultTypes()));
-  }
-
+  // Linked last: the typed accessors above still see !luisa.bindless.
+  linking::linkLibrary(module, library, isBindless, heapType);
   return success();
 }
 
 namespace {
 
-struct LowerBindlessPass : luisa::ir::impl::LowerBindlessBase<LowerBindlessPass> {
+struct LowerBindlessPass
+    : luisa::ir::impl::LowerBindlessBase<LowerBindlessPass> {
   using LowerBindlessBase::LowerBindlessBase;
 
   void runOnOperation() override {
     ModuleOp module = getOperation();
-    if (!usesBindless(module))
-      return;
-    if (library.empty()) {
-      module.emitError("luisa-lower-bindless: the module uses bindless arrays; pass "
-                       "library=<file> with the heap callables");
-      return signalPassFailure();
-    }
-    auto buffer = llvm::MemoryBuffer::getFile(library, /*IsText=*/false,
-                                              /*RequiresNullTerminator=*/false);
-    if (!buffer) {
-      module.emitError("luisa-lower-bindless: cannot read the library '")
-          << library << "': " << buffer.getError().message();
-      return signalPassFailure();
-    }
-    llvm::SourceMgr sources;
-    sources.AddNewSourceBuffer(std::move(*buffer), llvm::SMLoc());
-    OwningOpRef<ModuleOp> parsed = parseModule(sources, module.getContext());
-    if (!parsed)
-      return signalPassFailure();
-    std::string message;
-    if (failed(lowerBindless(module, *parsed, message))) {
-      module.emitError("luisa-lower-bindless: ") << message;
-      return signalPassFailure();
-    }
+    if (linking::usesResource(module, isBindlessOp, isBindless) &&
+        failed(linking::lowerWithLibraryFile(
+            module, "luisa-lower-bindless", library,
+            "the module uses bindless arrays; pass library=<file> with the "
+            "heap callables",
+            lowerBindless)))
+      signalPassFailure();
   }
 };
 
