@@ -22,6 +22,7 @@ add_executable(luisa-runtime-unittests
   ShaderCacheProcessTest.cpp
   CommandSchedulerTest.cpp
   BoundsCheckTest.cpp
+  BackendSuiteTest.cpp
 )
 target_link_libraries(luisa-runtime-unittests PRIVATE
   LuisaDSL LuisaRuntime luisa_compile_options GTest::gtest_main)

@@ -27,7 +27,6 @@
 #include <numeric>
 #include <optional>
 #include <string>
-#include <thread>
 #include <vector>
 
 #include "BackendTestSupport.h"
@@ -348,17 +347,6 @@ TEST(Vulkan, CallbacksRunBeforeLaterCommands) {
   stream << x.copy_from(host.data()) << synchronize();
 }
 
-TEST(Vulkan, ZeroSizeBuffersAreHandles) {
-  REQUIRE_VULKAN();
-  Stream stream = DEVICE.create_stream();
-  Buffer<float> empty = DEVICE.create_buffer<float>(0);
-  EXPECT_TRUE(empty.valid());
-  std::vector<float> host(1);
-  stream << empty.copy_from(host.data()) << empty.copy_to(host.data()) << synchronize();
-  Buffer<float> other = DEVICE.create_buffer<float>(0);
-  stream << other.view().copy_from(empty.view()) << synchronize();
-}
-
 TEST(Vulkan, TexturesRoundTrip) {
   REQUIRE_VULKAN();
   Stream stream = DEVICE.create_stream();
@@ -602,25 +590,6 @@ TEST(Vulkan, ValueArguments) {
   }
 }
 
-TEST(Vulkan, ArrayValueArguments) {
-  REQUIRE_VULKAN();
-  // A 256-byte value argument reaches the kernel byte for byte.
-  Kernel1D small = [](BufferFloat b, ArrayVar<float, 64> a) {
-    UInt i = dispatch_id().x;
-    b.write(i, a[i]);
-  };
-  auto shader = DEVICE.compile(small);
-  Stream stream = DEVICE.create_stream();
-  Buffer<float> b = DEVICE.create_buffer<float>(64);
-  std::array<float, 64> values;
-  for (int i = 0; i < 64; ++i)
-    values[i] = float(i) * 0.5f;
-  std::vector<float> got(64);
-  stream << shader(b, values).dispatch(64) << b.copy_to(got.data()) << synchronize();
-  for (int i = 0; i < 64; ++i)
-    ASSERT_EQ(got[i], values[i]) << i;
-}
-
 TEST(Vulkan, InvalidShaderModulesAreErrors) {
   REQUIRE_VULKAN();
   ShaderModule garbage{"kernel_0", 1, "this is not a kernel", {}};
@@ -637,57 +606,6 @@ TEST(Vulkan, InvalidShaderModulesAreErrors) {
   info.block_size = {1u << 20, 1, 1};
   expect_error([&] { (void)vk_backend().create_shader_from_spirv({0x07230203u}, info, "@huge", {}, ""); },
                {"cannot run kernel @huge on ", "threads exceeds the"});
-}
-
-TEST(Vulkan, ShadersReportTheirResourceUsage) {
-  REQUIRE_VULKAN();
-  Kernel1D k = [](BufferFloat in, BufferFloat out, BufferFloat sized, Float x) {
-    UInt i = dispatch_id().x;
-    out.write(i, out.read(i) + in.read(i) + x + cast<float>(sized.size()));
-  };
-  auto shader = DEVICE.compile(k);
-  using U = ResourceUsage;
-  EXPECT_EQ(shader.argument_usage(), (std::vector<U>{U::READ, U::READ_WRITE, U::NONE, U::NONE}));
-}
-
-TEST(Vulkan, StreamsOnManyThreads) {
-  REQUIRE_VULKAN();
-  Kernel1D kernel = [](BufferUInt b, UInt k) {
-    UInt i = dispatch_id().x;
-    b.write(i, b.read(i) + k);
-  };
-  auto shader = DEVICE.compile(kernel);
-  constexpr int threads = 4, rounds = 25;
-  std::vector<std::thread> workers;
-  std::vector<std::vector<uint>> results(threads, std::vector<uint>(1000));
-  for (int t = 0; t < threads; ++t)
-    workers.emplace_back([&, t] {
-      Stream stream = DEVICE.create_stream();
-      Buffer<uint> b = DEVICE.create_buffer<uint>(1000);
-      for (int r = 0; r < rounds; ++r)
-        stream << shader(b, uint(t + 1)).dispatch(1000);
-      stream << b.copy_to(results[t].data()) << synchronize();
-    });
-  for (auto &w : workers)
-    w.join();
-  for (int t = 0; t < threads; ++t)
-    for (uint v : results[t])
-      ASSERT_EQ(v, uint(rounds * (t + 1))) << "thread " << t;
-}
-
-TEST(Vulkan, ResourcesOutliveTheirHandlesUntilCommandsComplete) {
-  REQUIRE_VULKAN();
-  Kernel1D kernel = [](BufferUInt b) { b.write(dispatch_id().x, 5u); };
-  auto shader = DEVICE.compile(kernel);
-  Stream stream = DEVICE.create_stream();
-  std::vector<uint> got(1 << 16);
-  {
-    Buffer<uint> b = DEVICE.create_buffer<uint>(1 << 16);
-    stream << shader(b).dispatch(1 << 16) << b.copy_to(got.data());
-  }
-  stream << synchronize();
-  for (uint v : got)
-    ASSERT_EQ(v, 5u);
 }
 
 TEST(Vulkan, EventsOrderStreams) {
