@@ -143,6 +143,9 @@ private:
   bool needsConversion(Type type);
   spv::Id toStorage(Type type, spv::Id value);
   spv::Id fromStorage(Type type, spv::Id value);
+  /// Rebuilds an aggregate member by member into its storage form
+  /// (`storing`) or back into its register form.
+  spv::Id convertAggregate(Type type, spv::Id value, bool storing);
   unsigned lanes(Type type) {
     auto v = dyn_cast<VectorType>(type);
     return v ? v.getNumElements() : 1;
@@ -407,23 +410,7 @@ spv::Id Emitter::toStorage(Type type, spv::Id v) {
     }
     return builder.createTriOp(spv::OpSelect, storageType(type), v, one, zero);
   }
-  std::vector<spv::Id> parts;
-  if (auto matrix = dyn_cast<MatrixType>(type)) {
-    for (unsigned c = 0; c < matrix.getDimension(); ++c)
-      parts.push_back(
-          builder.createCompositeExtract(v, regType(matrix.getColumnType()), c));
-  } else if (auto array = dyn_cast<ArrayType>(type)) {
-    Type element = array.getElementType();
-    for (uint64_t i = 0; i < array.getSize(); ++i)
-      parts.push_back(toStorage(
-          element, builder.createCompositeExtract(v, regType(element), unsigned(i))));
-  } else {
-    auto structure = cast<StructType>(type);
-    for (auto [i, member] : llvm::enumerate(structure.getMembers()))
-      parts.push_back(toStorage(
-          member, builder.createCompositeExtract(v, regType(member), unsigned(i))));
-  }
-  return builder.createCompositeConstruct(storageType(type), parts);
+  return convertAggregate(type, v, /*storing=*/true);
 }
 
 spv::Id Emitter::fromStorage(Type type, spv::Id v) {
@@ -436,23 +423,33 @@ spv::Id Emitter::fromStorage(Type type, spv::Id v) {
       zero = splat(VectorType::get(vector.getShape(), u8), zero);
     return builder.createBinOp(spv::OpINotEqual, regType(type), v, zero);
   }
+  return convertAggregate(type, v, /*storing=*/false);
+}
+
+spv::Id Emitter::convertAggregate(Type type, spv::Id v, bool storing) {
+  // Members as they are in `v`, and converted to the other form.
+  auto memberType = [&](Type t) { return storing ? regType(t) : storageType(t); };
+  auto convert = [&](Type t, spv::Id member) {
+    return storing ? toStorage(t, member) : fromStorage(t, member);
+  };
   std::vector<spv::Id> parts;
   if (auto matrix = dyn_cast<MatrixType>(type)) {
+    // Float columns have one form.
     for (unsigned c = 0; c < matrix.getDimension(); ++c)
       parts.push_back(
-          builder.createCompositeExtract(v, storageType(matrix.getColumnType()), c));
+          builder.createCompositeExtract(v, memberType(matrix.getColumnType()), c));
   } else if (auto array = dyn_cast<ArrayType>(type)) {
     Type element = array.getElementType();
     for (uint64_t i = 0; i < array.getSize(); ++i)
-      parts.push_back(fromStorage(
-          element, builder.createCompositeExtract(v, storageType(element), unsigned(i))));
+      parts.push_back(convert(
+          element, builder.createCompositeExtract(v, memberType(element), unsigned(i))));
   } else {
     auto structure = cast<StructType>(type);
     for (auto [i, member] : llvm::enumerate(structure.getMembers()))
-      parts.push_back(fromStorage(
-          member, builder.createCompositeExtract(v, storageType(member), unsigned(i))));
+      parts.push_back(convert(
+          member, builder.createCompositeExtract(v, memberType(member), unsigned(i))));
   }
-  return builder.createCompositeConstruct(regType(type), parts);
+  return builder.createCompositeConstruct(storing ? storageType(type) : regType(type), parts);
 }
 
 // ---------------------------------------------------------------------------
