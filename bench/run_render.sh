@@ -9,17 +9,7 @@
 #   bench/run_render.sh [build-dir] [backends...]
 set -euo pipefail
 cd "$(dirname "$0")/.."
-build=${1:-build}
-shift || true
-backends=("$@")
-if [[ ${#backends[@]} -eq 0 ]]; then
-  backends=(cpu)
-  for candidate in opencl vulkan; do
-    if "$build/bin/luisa-conformance" --backend=$candidate --gtest_filter=-* 2>/dev/null | grep "suite on backend '$candidate'" >/dev/null; then
-      backends+=($candidate)
-    fi
-  done
-fi
+source bench/backends.sh "$@"
 cmake --build "$build" --target luisa-render
 mkdir -p bench/results "$build/pocl-cache"
 export POCL_CACHE_DIR=${POCL_CACHE_DIR:-$PWD/$build/pocl-cache}

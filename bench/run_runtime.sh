@@ -7,17 +7,7 @@
 #   bench/run_runtime.sh [build-dir] [backends...]
 set -euo pipefail
 cd "$(dirname "$0")/.."
-build=${1:-build}
-shift || true
-backends=("$@")
-if [[ ${#backends[@]} -eq 0 ]]; then
-  backends=(cpu)
-  for candidate in opencl vulkan; do
-    if "$build/bin/luisa-conformance" --backend=$candidate --gtest_filter=-* 2>/dev/null | grep "suite on backend '$candidate'" >/dev/null; then
-      backends+=($candidate)
-    fi
-  done
-fi
+source bench/backends.sh "$@"
 cmake --build "$build" --target luisa-bench-runtime
 mkdir -p bench/results "$build/pocl-cache"
 # Compile times are of cold compiles: no Luisa shader cache.
