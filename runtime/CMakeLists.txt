@@ -36,31 +36,34 @@ target_link_libraries(LuisaHostBvh
   PUBLIC LuisaCore
   PRIVATE TBB::tbb luisa_compile_options)
 
-# The DSL-recorded device libraries the lowering passes link.
-add_library(LuisaDeviceLibrary backends/common/device_library.cpp)
-target_link_libraries(LuisaDeviceLibrary
+# The device libraries written in the DSL, recorded at build time by
+# tools/luisa-device-libraries (the runtime does not link the DSL).
+add_custom_command(
+  OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/device_libraries.inc
+  COMMAND luisa-device-libraries ${CMAKE_CURRENT_BINARY_DIR}/device_libraries.inc
+  DEPENDS luisa-device-libraries
+  COMMENT "Recording the DSL device libraries")
+add_library(LuisaDeviceLibraries
+  backends/common/device_libraries.cpp
+  ${CMAKE_CURRENT_BINARY_DIR}/device_libraries.inc)
+target_include_directories(LuisaDeviceLibraries PRIVATE ${CMAKE_CURRENT_BINARY_DIR})
+target_link_libraries(LuisaDeviceLibraries
   PUBLIC LuisaRuntimeCore
-  PRIVATE LuisaIR luisa_compile_options)
+  PRIVATE luisa_compile_options)
 
 # Meshes and accels for the backends that trace rays in the kernel (OpenCL,
-# Vulkan): host builds and the traversal library, recorded with the DSL.
-add_library(LuisaHostGeometry
-  backends/common/accel_traversal.cpp
-  backends/common/host_geometry.cpp
-)
+# Vulkan): host builds; the traversal they link is a device library.
+add_library(LuisaHostGeometry backends/common/host_geometry.cpp)
 target_link_libraries(LuisaHostGeometry
-  PUBLIC LuisaRuntimeCore LuisaHostBvh
-  PRIVATE LuisaDeviceLibrary LuisaDSL LuisaIR LuisaPasses luisa_compile_options)
+  PUBLIC LuisaRuntimeCore LuisaHostBvh LuisaDeviceLibraries
+  PRIVATE luisa_compile_options)
 
-# Bindless arrays as packed heaps, on every backend, with the heap access
-# and sampling library recorded with the DSL.
-add_library(LuisaBindlessHeap
-  backends/common/bindless_heap.cpp
-  backends/common/bindless_library.cpp
-)
+# Bindless arrays as packed heaps, on every backend; the heap access,
+# sampling and packing code is a device library.
+add_library(LuisaBindlessHeap backends/common/bindless_heap.cpp)
 target_link_libraries(LuisaBindlessHeap
-  PUBLIC LuisaRuntimeCore
-  PRIVATE LuisaDeviceLibrary LuisaDSL LuisaIR LuisaPasses luisa_compile_options)
+  PUBLIC LuisaRuntimeCore LuisaDeviceLibraries
+  PRIVATE luisa_compile_options)
 
 # Embree 3 traces the CPU backend's rays (robust mode).
 find_package(embree 3 REQUIRED CONFIG)

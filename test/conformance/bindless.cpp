@@ -106,7 +106,7 @@ int address(int i, int n, Sampler::Address mode, bool &inside) {
   }
 }
 
-/// The documented sampling on the host (bindless_library.cpp), in float
+/// The documented sampling on the host (tools/luisa-device-libraries/bindless_library.cpp), in float
 /// with the kernel's order of operations.
 struct HostTexture {
   std::vector<Texel> texels;
@@ -123,7 +123,7 @@ struct HostTexture {
   }
 };
 
-/// A texture slot's levels and the documented sampling (bindless_library.cpp,
+/// A texture slot's levels and the documented sampling (tools/luisa-device-libraries/bindless_library.cpp,
 /// sample()) on the host, in float with the kernel's order of operations.
 struct HostMips {
   std::vector<HostTexture> levels;

@@ -14,9 +14,6 @@
 
 namespace luisa::compute::backend {
 
-ShaderModule bindless_pack_module(uint32_t dimension);
-ShaderModule bindless_downsample_module();
-
 namespace {
 
 constexpr size_t kAlignment = 16;

@@ -6,7 +6,7 @@
 // table and a copy of every resource in a slot. Kernels receive the heap in
 // place of the array; luisa-lower-bindless rewrites their bindless ops into
 // reads of it and calls of a sampling library written once in the DSL
-// (bindless_library.cpp). The copies are kept current in stream order: a
+// (tools/luisa-device-libraries/bindless_library.cpp, recorded at build time). The copies are kept current in stream order: a
 // command that uses an array is preceded by a copy of each resource in it
 // that a command has written since its last copy (buffers by a buffer copy,
 // textures by a packing kernel that stores their texels as float4).
@@ -44,8 +44,13 @@ inline constexpr uint32_t kBindlessSlotWords = 8;
 inline constexpr uint32_t kBindlessSrgbTableWords = 256;
 
 /// The heap access and sampling callables as MLIR bytecode (the library
-/// luisa-lower-bindless links; bindless_library.cpp).
+/// luisa-lower-bindless links), and the kernels that pack a float image (2)
+/// or volume (3) into a heap and make a mip level from the one before:
+/// written in the DSL (tools/luisa-device-libraries/bindless_library.cpp),
+/// recorded at build time (device_libraries.cpp).
 [[nodiscard]] const std::string &bindless_library();
+[[nodiscard]] ShaderModule bindless_pack_module(uint32_t dimension);
+[[nodiscard]] ShaderModule bindless_downsample_module();
 
 class BindlessHeaps {
 public:

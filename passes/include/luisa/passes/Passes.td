@@ -142,7 +142,7 @@ def LowerRayQueries : Pass<"luisa-lower-ray-queries", "::mlir::ModuleOp"> {
     `@luisa.accel.instance_transform`, which are copied into the module.
     A module without accels is left alone. The library is a luisa module
     file (text or bytecode); backends pass the one recorded from the DSL
-    (runtime/backends/common/accel_traversal.cpp) through
+    (tools/luisa-device-libraries/accel_traversal.cpp) through
     `lowerRayQueries`.
   }];
   let options = [
@@ -163,7 +163,7 @@ def LowerBindless : Pass<"luisa-lower-bindless", "::mlir::ModuleOp"> {
     `luisa.bindless_read`, `luisa.bindless_sample` and `luisa.bindless_size`
     become calls of the library's callables, which are copied into the
     module. A module without bindless arrays is left alone. Backends pass the
-    library recorded from the DSL (bindless_library.cpp) through
+    library recorded from the DSL (tools/luisa-device-libraries) through
     `lowerBindless`.
   }];
   let options = [

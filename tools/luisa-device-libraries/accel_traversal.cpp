@@ -1,6 +1,7 @@
 //===- accel_traversal.cpp - two-level BVH traversal in the DSL -----------===//
 //
-// The traversal OpenCL and Vulkan kernels link (accel_traversal.h), written
+// The traversal OpenCL and Vulkan kernels link (runtime/backends/common/
+// accel_traversal.h), written
 // once in the DSL against the flattened layout of host_bvh.h and following
 // the rules of its host reference: a depth-first walk with an explicit
 // stack, near child first, over the top-level tree of instances and, per
@@ -14,7 +15,8 @@
 //
 //===----------------------------------------------------------------------===//
 
-#include "accel_traversal.h"
+#include "libraries.h"
+
 #include "host_bvh.h"
 
 #include "device_library.h"
@@ -190,7 +192,9 @@ void traverse(const BufferVar<uint4> &words, Expr<float3> o, Expr<float3> d, Exp
 }
 
 /// Records the library and renames its callables to their fixed names.
-std::string record_library() {
+} // namespace
+
+std::string record_accel_traversal() {
   Callable trace_closest = [](BufferVar<uint4> words, Float3 origin, Float3 direction, Float t_min,
                               Float t_max, UInt mask) {
     TraversalState state{t_max, ~0u, 0u, make_float2(0.f)};
@@ -240,13 +244,6 @@ std::string record_library() {
       {detail::name_of(*trace_closest.function()), "luisa.accel.trace_closest"},
       {detail::name_of(*trace_any.function()), "luisa.accel.trace_any"},
       {detail::name_of(*instance_transform.function()), "luisa.accel.instance_transform"}});
-}
-
-} // namespace
-
-const std::string &accel_traversal_library() {
-  static const std::string library = record_library();
-  return library;
 }
 
 } // namespace luisa::compute::backend

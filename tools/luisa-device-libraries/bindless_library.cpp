@@ -13,8 +13,9 @@
 //
 //===----------------------------------------------------------------------===//
 
-#include "bindless_heap.h"
+#include "libraries.h"
 
+#include "bindless_heap.h"
 #include "device_library.h"
 
 #include "luisa/dsl/syntax.h"
@@ -130,7 +131,9 @@ Float4 sample(const BufferVar<uint> &heap, const SlotRecord &r, Expr<float3> uvw
   return result;
 }
 
-std::string record_library() {
+} // namespace
+
+std::string record_bindless_library() {
   // The byte offset of element `index` of the buffer in `slot`, or ~0u.
   Callable buffer_address = [](BufferVar<uint> heap, UInt slot, UInt index, UInt stride) {
     SlotRecord r{heap, slot};
@@ -206,13 +209,6 @@ std::string record_library() {
       {detail::name_of(*sample3d.function()), "luisa.bindless.sample3d"},
       {detail::name_of(*size2d.function()), "luisa.bindless.size2d"},
       {detail::name_of(*size3d.function()), "luisa.bindless.size3d"}});
-}
-
-} // namespace
-
-const std::string &bindless_library() {
-  static const std::string library = record_library();
-  return library;
 }
 
 /// The kernels that pack a float image or volume into a heap: one thread per
