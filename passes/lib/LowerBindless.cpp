@@ -3,8 +3,10 @@
 // luisa-lower-bindless: replaces !luisa.bindless by the heap buffer of
 // 32-bit words that backends bind in its place (runtime/backends/common/
 // bindless_heap.h), buffer reads by word reads rebuilt into the element type
-// (at the byte offset the library's buffer_address gives), and texture
-// reads, samples and sizes by calls of the library. See docs/passes.md.
+// (from the heap at the byte offset the library's buffer_address gives or,
+// with addresses, at the device address its buffer_pointer gives), and
+// texture reads, samples and sizes by calls of the library. See
+// docs/passes.md.
 //
 //===----------------------------------------------------------------------===//
 
@@ -30,10 +32,11 @@ using namespace luisa::ir;
 namespace {
 
 constexpr llvm::StringRef kCallables[] = {
-    "luisa.bindless.buffer_address", "luisa.bindless.buffer_size",
-    "luisa.bindless.read2d",         "luisa.bindless.read3d",
-    "luisa.bindless.sample2d",       "luisa.bindless.sample3d",
-    "luisa.bindless.size2d",         "luisa.bindless.size3d"};
+    "luisa.bindless.buffer_address", "luisa.bindless.buffer_pointer",
+    "luisa.bindless.buffer_size",    "luisa.bindless.read2d",
+    "luisa.bindless.read3d",         "luisa.bindless.sample2d",
+    "luisa.bindless.sample3d",       "luisa.bindless.size2d",
+    "luisa.bindless.size3d"};
 
 bool isBindlessOp(Operation *op) {
   return isa<BindlessBufferReadOp, BindlessBufferSizeOp, BindlessSampleOp,
@@ -41,8 +44,9 @@ bool isBindlessOp(Operation *op) {
 }
 bool isBindless(Type type) { return isa<BindlessType>(type); }
 
-/// Builds values of any value type from the heap's 32-bit words at a byte
-/// offset, in the memory layout of docs/ir.md.
+/// Builds values of any value type from 32-bit words in the memory layout
+/// of docs/ir.md: the heap's words at an i32 byte offset or, without a heap,
+/// the words at an i64 device address.
 class WordReader {
 public:
   WordReader(OpBuilder &b, Location loc, Value heap)
@@ -83,15 +87,23 @@ public:
   }
 
 private:
-  Value constant(int64_t v) {
-    return b.create<arith::ConstantOp>(loc, b.getI32IntegerAttr(int32_t(v)));
+  Value constant(int64_t v, Type type = {}) {
+    type = type ? type : b.getI32Type();
+    return b.create<arith::ConstantOp>(loc, b.getIntegerAttr(type, v));
   }
   Value add(Value offset, uint64_t bytes) {
-    return bytes == 0
-               ? offset
-               : b.create<arith::AddIOp>(loc, offset, constant(int64_t(bytes)));
+    return bytes == 0 ? offset
+                      : b.create<arith::AddIOp>(
+                            loc, offset,
+                            constant(int64_t(bytes), offset.getType()));
   }
+  /// The word holding the byte at `offset`.
   Value word(Value offset) {
+    if (!heap) {
+      Value aligned = b.create<arith::AndIOp>(
+          loc, offset, constant(~int64_t(3), offset.getType()));
+      return b.create<AddressReadOp>(loc, b.getI32Type(), aligned);
+    }
     Value index = b.create<arith::ShRUIOp>(loc, offset, constant(2));
     return b.create<BufferReadOp>(loc, b.getI32Type(), heap, index);
   }
@@ -115,8 +127,11 @@ private:
                  ? w
                  : b.create<arith::BitcastOp>(loc, type, w).getResult();
     // Narrow scalars (bools are bytes) sit at their byte within the word.
-    Value shift = b.create<arith::MulIOp>(
-        loc, b.create<arith::AndIOp>(loc, offset, constant(3)), constant(8));
+    Value byte = b.create<arith::AndIOp>(loc, offset,
+                                         constant(3, offset.getType()));
+    if (!byte.getType().isInteger(32))
+      byte = b.create<arith::TruncIOp>(loc, b.getI32Type(), byte);
+    Value shift = b.create<arith::MulIOp>(loc, byte, constant(8));
     Value moved = b.create<arith::ShRUIOp>(loc, w, shift);
     if (type.isInteger(1)) {
       Value byte = b.create<arith::AndIOp>(loc, moved, constant(0xff));
@@ -138,7 +153,7 @@ private:
 } // namespace
 
 LogicalResult luisa::ir::lowerBindless(ModuleOp module, ModuleOp library,
-                                       std::string &error) {
+                                       std::string &error, bool addresses) {
   if (!linking::usesResource(module, isBindlessOp, isBindless))
     return success();
   llvm::StringMap<CallableOp> callables;
@@ -166,19 +181,26 @@ LogicalResult luisa::ir::lowerBindless(ModuleOp module, ModuleOp library,
     Value result;
     if (auto read = dyn_cast<BindlessBufferReadOp>(op)) {
       // Zero unless the slot holds a buffer with that element: the
-      // variable starts at zero, the read runs only for a valid address.
+      // variable starts at zero, the read runs only for a valid address
+      // (a heap offset other than ~0, a device address other than 0).
       Type type = read.getType();
       Value stride = i32(int64_t(getTypeLayout(type)->size));
-      Value address =
-          call("luisa.bindless.buffer_address",
-               {read.getBindless(), read.getSlot(), read.getIndex(), stride});
+      Value address = call(addresses ? "luisa.bindless.buffer_pointer"
+                                     : "luisa.bindless.buffer_address",
+                           {read.getBindless(), read.getSlot(),
+                            read.getIndex(), stride});
+      Value invalid =
+          addresses ? b.create<arith::ConstantOp>(loc, b.getI64IntegerAttr(0))
+                          .getResult()
+                    : i32(-1);
       Value var = b.create<VarOp>(loc, type);
       Value valid = b.create<arith::CmpIOp>(loc, arith::CmpIPredicate::ne,
-                                            address, i32(-1));
+                                            address, invalid);
       auto guard = b.create<IfOp>(loc, valid);
       {
         OpBuilder inside(guard.getThenRegion().front().getTerminator());
-        WordReader reader{inside, loc, read.getBindless()};
+        WordReader reader{inside, loc,
+                          addresses ? Value() : read.getBindless()};
         inside.create<StoreOp>(loc, reader.read(type, address), var);
       }
       result = b.create<LoadOp>(loc, var);
@@ -232,7 +254,9 @@ struct LowerBindlessPass
             module, "luisa-lower-bindless", library,
             "the module uses bindless arrays; pass library=<file> with the "
             "heap callables",
-            lowerBindless)))
+            [&](ModuleOp m, ModuleOp l, std::string &error) {
+              return lowerBindless(m, l, error, addresses);
+            })))
       signalPassFailure();
   }
 };

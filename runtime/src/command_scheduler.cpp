@@ -130,6 +130,8 @@ void collect_accesses(const Command &command,
       else
         add_texture(accesses, arg.handle, writes);
     }
+    for (const ShaderDispatchCommand::IndirectRead &read : c.indirect_reads())
+      add_buffer(accesses, read.handle, read.offset, read.size, false);
     return;
   }
   case Command::Tag::MESH_BUILD: {

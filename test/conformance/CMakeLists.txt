@@ -50,6 +50,16 @@ set_tests_properties(conformance.vulkan.validation PROPERTIES
   FAIL_REGULAR_EXPRESSION "Validation Error"
   ENVIRONMENT "LUISA_VULKAN_VALIDATION=1;LUISA_CACHE_DIR=${CMAKE_BINARY_DIR}/luisa-cache;XDG_RUNTIME_DIR=${CMAKE_BINARY_DIR}")
 
+# Bindless arrays on vulkan as on OpenCL 1.2 (buffer slots copied into the
+# heap) where a device lacks bufferDeviceAddress: pretended here, so that
+# both paths stay tested on one machine.
+add_test(NAME conformance.vulkan.bindless-heap
+  COMMAND luisa-conformance --backend=vulkan --gtest_filter=*Bindless*:*Sampl*:*Mip*)
+set_tests_properties(conformance.vulkan.bindless-heap PROPERTIES
+  LABELS conformance
+  SKIP_REGULAR_EXPRESSION "SKIPPED: backend"
+  ENVIRONMENT "LUISA_VULKAN_DISABLE_FEATURES=buffer_device_address;LUISA_CACHE_DIR=${CMAKE_BINARY_DIR}/luisa-cache;MESA_SHADER_CACHE_DIR=${CMAKE_BINARY_DIR}/luisa-cache/mesa;XDG_RUNTIME_DIR=${CMAKE_BINARY_DIR}")
+
 # The differential test of the IR passes (docs/passes.md): the whole suite
 # passes with the default pipeline (the entries above), with no pass, with
 # the fast-compile pipeline and with the default pipeline minus each pass in

@@ -266,6 +266,71 @@ TEST_F(Conformance, BindlessBuffersOfAnyElementType) {
   EXPECT_EQ(download(f)[0], std::bit_cast<float>(7));
 }
 
+// Where slots hold buffer addresses (cpu, vulkan), kernels read the buffers
+// in place: a write earlier in the same list must be ordered before the
+// read (the dispatch reads the slot's buffer for the scheduler, which
+// CommandScheduler.IndirectReadsOrderDispatchesLikeArgumentReads checks;
+// here the backends run the pair). Views at offsets that are not a
+// multiple of 4 are copied instead; views at other offsets read narrow
+// elements inside words. Every backend reads the same.
+TEST_F(Conformance, BindlessBuffersSeeWritesEarlierInTheListAtAnyViewOffset) {
+  constexpr uint32_t n = 1u << 16;
+  Buffer<uint> values = zeros<uint>(n);
+  std::vector<uint8_t> byte_values(64);
+  for (size_t k = 0; k < byte_values.size(); ++k)
+    byte_values[k] = uint8_t(k % 3 == 0);
+  Buffer<bool> flags = device().create_buffer<bool>(byte_values.size());
+  std::vector<half> halves(16);
+  for (size_t k = 0; k < halves.size(); ++k)
+    halves[k] = half(float(k) - 7.5f);
+  Buffer<half> half_buffer = upload(halves);
+  BindlessArray heap = device().create_bindless_array(4);
+  heap.emplace_on_update(0, values);
+  heap.emplace_on_update(1, flags.view(1, 20));      // byte offset 1: copied
+  heap.emplace_on_update(2, flags.view(4, 20));      // byte offset 4: in place
+  heap.emplace_on_update(3, half_buffer.view(3, 8)); // byte offset 6: copied
+
+  Kernel1D fill = [](BufferVar<uint> out, UInt round) {
+    UInt i = dispatch_id().x;
+    out.write(i, i * 7u + round);
+  };
+  Kernel1D sum = [](BindlessVar heap, BufferVar<uint> total, BufferVar<uint> narrow,
+                    BufferVar<float> wide) {
+    UInt i = dispatch_id().x;
+    total.atomic(0u).fetch_add(heap.buffer<uint>(0u).read(i));
+    $if (i < 20u) {
+      narrow.write(i, cast<uint>(heap.buffer<bool>(1u).read(i)) +
+                          2u * cast<uint>(heap.buffer<bool>(2u).read(i)));
+    };
+    $if (i < 8u) { wide.write(i, cast<float>(heap.buffer<half>(3u).read(i))); };
+  };
+  auto fill_shader = device().compile(fill);
+  auto sum_shader = device().compile(sum);
+  Buffer<uint> total = zeros<uint>(1);
+  Buffer<uint> narrow = zeros<uint>(20);
+  Buffer<float> wide = zeros<float>(8);
+  stream() << flags.copy_from(byte_values.data()) << heap.update();
+  uint64_t expected_sum = 0;
+  for (uint32_t round = 1; round <= 3; ++round) {
+    std::vector<uint> zero{0u};
+    stream() << total.copy_from(zero.data()) << synchronize();
+    // One list: the fill, then the read through the slot (nothing else
+    // orders them).
+    stream() << fill_shader(values, round).dispatch(n)
+             << sum_shader(heap, total, narrow, wide).dispatch(n);
+    expected_sum = 0;
+    for (uint32_t i = 0; i < n; ++i)
+      expected_sum += i * 7u + round;
+    EXPECT_EQ(download(total)[0], uint32_t(expected_sum)) << "round " << round;
+  }
+  std::vector<uint> got_narrow = download(narrow);
+  for (uint32_t i = 0; i < 20; ++i)
+    EXPECT_EQ(got_narrow[i], uint(byte_values[1 + i]) + 2u * uint(byte_values[4 + i])) << i;
+  std::vector<float> got_wide = download(wide);
+  for (uint32_t i = 0; i < 8; ++i)
+    EXPECT_EQ(got_wide[i], float(halves[3 + i])) << i;
+}
+
 TEST_F(Conformance, TextureSamplingInEveryStorageFilterAndAddressMode) {
   std::mt19937 rng{21};
   constexpr uint32_t w = 5, h = 3;

@@ -126,6 +126,21 @@ TEST(CommandScheduler, DispatchesUseTheirArgumentsUsage) {
   EXPECT_EQ(layers_of(list), (std::vector<uint32_t>{0, 0, 1, 1, 0}));
 }
 
+TEST(CommandScheduler, IndirectReadsOrderDispatchesLikeArgumentReads) {
+  // What a bindless array's buffer slots held by address add to a dispatch.
+  std::vector<std::unique_ptr<Command>> list;
+  list.push_back(dispatch(1, 0, 2, 0, 64));  // writes 2 [0,64)
+  auto reader = [](size_t offset) {
+    auto command = dispatch(8, 0, 100 + offset, 0, 16);
+    static_cast<ShaderDispatchCommand &>(*command).add_indirect_read(2, offset, 32);
+    return command;
+  };
+  list.push_back(reader(32));  // reads 2 [32,64) indirectly: after the writer
+  list.push_back(reader(64));  // reads 2 [64,96): beside it
+  list.push_back(dispatch(3, 0, 2, 80, 8));  // writes 2 [80,88): after the second reader
+  EXPECT_EQ(layers_of(list), (std::vector<uint32_t>{0, 1, 0, 1}));
+}
+
 TEST(CommandScheduler, CopiesReadTheSourceAndWriteTheDestination) {
   std::vector<std::unique_ptr<Command>> list;
   list.push_back(copy(1, 0, 2, 0, 128));

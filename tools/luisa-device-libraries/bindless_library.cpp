@@ -141,9 +141,23 @@ std::string record_bindless_library() {
     $if (r.kind == 1u & index < r.a / stride) { address = r.offset + index * stride; };
     return address;
   };
+  // The device address of element `index` of the buffer in `slot`, or 0:
+  // where the record holds it (kind 4), else in the heap's copy, at the
+  // heap's own address (header words 2 and 3).
+  Callable buffer_pointer = [](BufferVar<uint> heap, UInt slot, UInt index, UInt stride) {
+    SlotRecord r{heap, slot};
+    ULong pointer = ulong{0};
+    $if ((r.kind == 1u | r.kind == 4u) & index < r.a / stride) {
+      ULong base = ite(r.kind == 4u, cast<ulong>(r.b) << ulong{32} | cast<ulong>(r.offset),
+                       (cast<ulong>(heap.read(3u)) << ulong{32} | cast<ulong>(heap.read(2u))) +
+                           cast<ulong>(r.offset));
+      pointer = base + cast<ulong>(index * stride);
+    };
+    return pointer;
+  };
   Callable buffer_size = [](BufferVar<uint> heap, UInt slot, UInt stride) {
     SlotRecord r{heap, slot};
-    return ite(r.kind == 1u, r.a / stride, 0u);
+    return ite(r.kind == 1u | r.kind == 4u, r.a / stride, 0u);
   };
   auto texel_read = [](bool volume) {
     return [volume](BufferVar<uint> heap, UInt slot, Int3 p, Int level) {
@@ -194,7 +208,8 @@ std::string record_bindless_library() {
     return level_size(heap, slot, level, 3u);
   };
   Kernel1D library = [&](BufferVar<uint> heap, BufferVar<float> sink) {
-    UInt a = buffer_address(heap, 0u, 0u, 4u) + buffer_size(heap, 0u, 4u);
+    UInt a = buffer_address(heap, 0u, 0u, 4u) + buffer_size(heap, 0u, 4u) +
+             cast<uint>(buffer_pointer(heap, 0u, 0u, 4u));
     Float4 t = read2d(heap, 0u, make_int2(0), 0) + read3d(heap, 0u, make_int3(0), 0) +
                sample2d(heap, 0u, make_float2(0.f), 0.f) + sample3d(heap, 0u, make_float3(0.f), 0.f);
     Int s = size2d(heap, 0u, 0).x + size3d(heap, 0u, 0).x;
@@ -202,6 +217,7 @@ std::string record_bindless_library() {
   };
   return library_bytecode(library.shader_module(), {
       {detail::name_of(*buffer_address.function()), "luisa.bindless.buffer_address"},
+      {detail::name_of(*buffer_pointer.function()), "luisa.bindless.buffer_pointer"},
       {detail::name_of(*buffer_size.function()), "luisa.bindless.buffer_size"},
       {detail::name_of(*read2d.function()), "luisa.bindless.read2d"},
       {detail::name_of(*read3d.function()), "luisa.bindless.read3d"},

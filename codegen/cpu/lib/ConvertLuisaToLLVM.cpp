@@ -457,6 +457,15 @@ private:
       size.erase();
       return WalkResult::advance();
     }
+    if (auto read = dyn_cast<AddressReadOp>(op)) {
+      // Addresses are host pointers on the CPU.
+      Value pointer = b.create<LLVM::IntToPtrOp>(loc, pointerType(context),
+                                                 read.getAddress());
+      read.replaceAllUsesWith(
+          b.create<LLVM::LoadOp>(loc, b.getI32Type(), pointer, 4).getResult());
+      read.erase();
+      return WalkResult::advance();
+    }
     if (isa<TraceClosestOp, TraceAnyOp>(op))
       return lowerTrace(b, loc, op);
     if (auto transform = dyn_cast<InstanceTransformOp>(op)) {

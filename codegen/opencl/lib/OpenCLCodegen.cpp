@@ -1232,6 +1232,10 @@ LogicalResult Emitter::emitLuisa(Operation &op) {
         endLine(&op);
         return success();
       })
+      .Case([&](AddressReadOp) {
+        return op.emitError("OpenCL C 1.2 has no buffer device addresses: lower "
+                            "bindless arrays without addresses=true");
+      })
       .Case([&](BufferReadOp r) {
         defineAccess(&op, r.getResult(),
                      fromStorage(r.getType(), name(r.getBuffer()) + "[" +

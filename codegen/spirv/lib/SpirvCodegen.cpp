@@ -2594,6 +2594,18 @@ LogicalResult Emitter::emitLuisa(Operation &op) {
                                                               spv::MemorySemanticsUniformMemoryMask));
         return success();
       })
+      .Case([&](AddressReadOp r) {
+        // A word through a PhysicalStorageBuffer pointer (buffer device
+        // addresses; run() chose the PhysicalStorageBuffer64 model).
+        spv::Id uint = builder.makeUintType(32);
+        spv::Id pointerType = builder.makePointer(spv::StorageClassPhysicalStorageBuffer, uint);
+        spv::Id pointer = builder.createUnaryOp(spv::OpConvertUToPtr, pointerType,
+                                                value(r.getAddress()));
+        define(r.getResult(),
+               builder.createLoad(pointer, spv::NoPrecision, spv::MemoryAccessAlignedMask,
+                                  spv::ScopeMax, 4));
+        return success();
+      })
       .Case([&](BufferReadOp r) {
         spv::Id inRange = checkIndex(&op, r.getBuffer(), r.getIndex());
         if (!inRange) {
@@ -2898,8 +2910,16 @@ LogicalResult Emitter::emitControlFlow(Operation &op) {
 // ---------------------------------------------------------------------------
 
 LogicalResult Emitter::run(std::vector<uint32_t> &binary, SmallVectorImpl<KernelInfo> *kernels) {
-  builder.setMemoryModel(spv::AddressingModelLogical, spv::MemoryModelGLSL450);
+  bool addresses = module.walk([](AddressReadOp) { return WalkResult::interrupt(); })
+                       .wasInterrupted();
+  builder.setMemoryModel(addresses ? spv::AddressingModelPhysicalStorageBuffer64
+                                   : spv::AddressingModelLogical,
+                         spv::MemoryModelGLSL450);
   builder.addCapability(spv::CapabilityShader);
+  if (addresses) {
+    builder.addCapability(spv::CapabilityPhysicalStorageBufferAddresses);
+    capabilities.insert("PhysicalStorageBufferAddresses");
+  }
   glslImport = builder.import("GLSL.std.450");
   llvm::SmallVector<KernelInfo> infos;
   for (auto kernelOp : module.getOps<KernelOp>())

@@ -81,8 +81,9 @@ void BindlessHeaps::apply(Array &array, const BindlessArrayUpdateCommand &comman
     if (slot.resource.kind == Kind::REMOVE)
       continue;
     slot.heap_offset = bytes = align_up(bytes);
-    slot.heap_size = slot.resource.kind == Kind::BUFFER ? slot.resource.size_bytes
-                                                        : 16 * texel_count(slot.resource);
+    slot.heap_size = by_address(slot.resource)            ? 0
+                     : slot.resource.kind == Kind::BUFFER ? slot.resource.size_bytes
+                                                          : 16 * texel_count(slot.resource);
     slot.copied = 0;
     bytes += slot.heap_size;
   }
@@ -123,6 +124,9 @@ void BindlessHeaps::prepare_use(Array &array, CommandList &out) {
     auto table = std::make_shared<std::vector<uint32_t>>(srgb_table + kBindlessSrgbTableWords);
     (*table)[0] = uint32_t(array.slots.size());
     (*table)[1] = uint32_t(srgb_table);
+    uint64_t heap_address = _address_of ? _address_of(array.heap) : 0;
+    (*table)[2] = uint32_t(heap_address);
+    (*table)[3] = uint32_t(heap_address >> 32);
     for (uint32_t byte = 0; byte < kBindlessSrgbTableWords; ++byte)
       (*table)[srgb_table + byte] = std::bit_cast<uint32_t>(srgb_to_linear(byte));
     for (size_t s = 0; s < array.slots.size(); ++s) {
@@ -136,6 +140,12 @@ void BindlessHeaps::prepare_use(Array &array, CommandList &out) {
         record[0] = 1;
         record[1] = uint32_t(slot.heap_offset);
         record[2] = uint32_t(slot.resource.size_bytes);
+        if (by_address(slot.resource)) {
+          uint64_t address = _address_of(slot.resource.handle) + slot.resource.offset_bytes;
+          record[0] = 4;
+          record[1] = uint32_t(address);
+          record[3] = uint32_t(address >> 32);
+        }
         break;
       case Kind::IMAGE:
       case Kind::VOLUME:
@@ -157,7 +167,7 @@ void BindlessHeaps::prepare_use(Array &array, CommandList &out) {
   for (Slot &slot : array.slots) {
     using Kind = BindlessModification::Kind;
     const BindlessModification &r = slot.resource;
-    if (r.kind == Kind::REMOVE)
+    if (r.kind == Kind::REMOVE || by_address(r))
       continue;
     // The writes to every texture the slot copies (its levels too).
     uint64_t version = _writes[r.handle] + 1;
@@ -240,6 +250,10 @@ void BindlessHeaps::rewrite(CommandList &list) {
                              std::to_string(i) + " is a bindless array that was destroyed");
         prepare_use(it->second, out);
         dispatch.bind_storage(i, it->second.heap, it->second.heap_bytes, 4);
+        for (const Slot &slot : it->second.slots)
+          if (by_address(slot.resource))
+            dispatch.add_indirect_read(slot.resource.handle, slot.resource.offset_bytes,
+                                       slot.resource.size_bytes);
       }
     }
     accesses.clear();

@@ -11,11 +11,21 @@
 // that a command has written since its last copy (buffers by a buffer copy,
 // textures by a packing kernel that stores their texels as float4).
 //
+// Backends whose kernels can read memory at an address (the CPU: host
+// pointers; Vulkan: buffer device addresses) give BindlessHeaps a way to
+// find a buffer's address: buffer slots then hold the address instead of a
+// copy, the kernels read through it (luisa-lower-bindless addresses=true),
+// and the dispatches that use the array read those buffers (for the
+// scheduler). A view whose offset is not a multiple of 4 is still copied.
+//
 // The heap, in words:
-//   0        slot count, offset of the sRGB table, 0, 0
-//   4 + 8 s  slot s: kind (0 empty, 1 buffer, 2 image, 3 volume), offset
-//            (buffers: the data's byte offset; textures: its word offset),
-//            then buffers: size in bytes; textures: width, height, depth,
+//   0        slot count, offset of the sRGB table, the heap's own device
+//            address (low, high word; 0 without addresses)
+//   4 + 8 s  slot s: kind (0 empty, 1 buffer copy, 2 image, 3 volume,
+//            4 buffer by address), offset (buffer copies: the data's byte
+//            offset; textures: its word offset; by address: the address's
+//            low word), then buffers: size in bytes (by address: then the
+//            address's high word); textures: width, height, depth,
 //            sampler (filter | address << 1), mip levels, flags (1: sRGB)
 //   then     256 words: the linear value (float bits) of each sRGB byte
 //   then     the data, each resource at a 16-byte boundary; textures as
@@ -54,8 +64,14 @@ inline constexpr uint32_t kBindlessSrgbTableWords = 256;
 
 class BindlessHeaps {
 public:
-  BindlessHeaps(DeviceInterface &device, std::function<uint64_t()> next_handle)
-      : _device{device}, _next_handle{std::move(next_handle)} {}
+  /// The device address of a buffer, by handle (0: none).
+  using AddressOf = std::function<uint64_t(uint64_t buffer)>;
+  /// With `address_of`, buffer slots hold addresses (kernels must be
+  /// lowered with addresses=true).
+  BindlessHeaps(DeviceInterface &device, std::function<uint64_t()> next_handle,
+                AddressOf address_of = {})
+      : _device{device}, _next_handle{std::move(next_handle)},
+        _address_of{std::move(address_of)} {}
   BindlessHeaps(const BindlessHeaps &) = delete;
   BindlessHeaps &operator=(const BindlessHeaps &) = delete;
 
@@ -89,8 +105,14 @@ private:
   void apply(Array &array, const BindlessArrayUpdateCommand &command);
   void prepare_use(Array &array, CommandList &out);
 
+  /// A buffer slot read in place at its address (kind 4).
+  [[nodiscard]] bool by_address(const BindlessModification &m) const noexcept {
+    return _address_of && m.kind == BindlessModification::Kind::BUFFER && m.offset_bytes % 4 == 0;
+  }
+
   DeviceInterface &_device;
   std::function<uint64_t()> _next_handle;
+  AddressOf _address_of;
   std::mutex _mutex;
   std::unordered_map<uint64_t, Array> _arrays;
   std::atomic<size_t> _count{0};

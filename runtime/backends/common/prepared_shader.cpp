@@ -25,7 +25,8 @@ mlir::DialectRegistry luisa_registry() {
 
 PreparedShader::PreparedShader(const ShaderModule &module, const ShaderOption &option,
                                const std::string *ray_query_library,
-                               const std::string *bindless_library)
+                               const std::string *bindless_library,
+                               bool bindless_addresses)
     : _context{luisa_registry(), mlir::MLIRContext::Threading::DISABLED},
       _handler{&_context, [this](mlir::Diagnostic &d) {
                  llvm::raw_string_ostream os(_diagnostics);
@@ -63,7 +64,10 @@ PreparedShader::PreparedShader(const ShaderModule &module, const ShaderOption &o
       throw RuntimeError(where + ": cannot link the " + name + " library: " + error + _diagnostics);
   };
   link(ray_query_library, "ray traversal", luisa::ir::lowerRayQueries);
-  link(bindless_library, "bindless", luisa::ir::lowerBindless);
+  link(bindless_library, "bindless",
+       [&](mlir::ModuleOp m, mlir::ModuleOp library, std::string &error) {
+         return luisa::ir::lowerBindless(m, library, error, bindless_addresses);
+       });
   std::vector<luisa::ir::TagSet> tag_sets;
   for (const ShaderTagSet &set : option.tag_sets)
     tag_sets.push_back({set.interface, std::vector<int64_t>(set.tags.begin(), set.tags.end())});

@@ -29,10 +29,12 @@ class PreparedShader {
 public:
   /// With `ray_query_library` (MLIR bytecode, accel_traversal.h), ray
   /// queries are lowered to calls of it before the pipeline runs; with
-  /// `bindless_library` (bindless_heap.h), bindless arrays to heap reads.
+  /// `bindless_library` (bindless_heap.h), bindless arrays to heap reads
+  /// (buffers at device addresses with `bindless_addresses`).
   PreparedShader(const ShaderModule &module, const ShaderOption &option,
                  const std::string *ray_query_library = nullptr,
-                 const std::string *bindless_library = nullptr);
+                 const std::string *bindless_library = nullptr,
+                 bool bindless_addresses = false);
   PreparedShader(const PreparedShader &) = delete;
   PreparedShader &operator=(const PreparedShader &) = delete;
 

@@ -95,7 +95,8 @@ std::vector<ResourceUsage> CpuDevice::shader_argument_usage(uint64_t handle) con
 ResourceCreationInfo CpuDevice::create_shader(const ShaderModule &module,
                                               const ShaderOption &option) {
   std::string where = "kernel @" + module.kernel_symbol;
-  backend::PreparedShader prepared{module, option, nullptr, &backend::bindless_library()};
+  backend::PreparedShader prepared{module, option, nullptr, &backend::bindless_library(),
+                                  /*bindless_addresses=*/true};
   mlir::ModuleOp ir = prepared.module();
   const std::string &diagnostics = prepared.diagnostics();
   auto shader = std::make_shared<CpuShader>();

@@ -203,8 +203,13 @@ private:
 
   uint64_t next_handle() noexcept { return _next_handle.fetch_add(1); }
   /// Bindless arrays as packed heaps (bindless_heap.h).
-  std::unique_ptr<backend::BindlessHeaps> _bindless =
-      std::make_unique<backend::BindlessHeaps>(*this, [this] { return next_handle(); });
+  /// Buffer slots hold the buffers' host addresses (kernels read in place).
+  std::unique_ptr<backend::BindlessHeaps> _bindless = std::make_unique<backend::BindlessHeaps>(
+      *this, [this] { return next_handle(); },
+      [this](uint64_t buffer) -> uint64_t {
+        std::shared_ptr<CpuBuffer> b = _buffers.find(buffer);
+        return b ? reinterpret_cast<uintptr_t>(b->data) : 0;
+      });
 
   /// Commands and layers of every list dispatched (statistics()).
   std::atomic<uint64_t> _scheduled_commands{0}, _scheduled_layers{0};

@@ -43,7 +43,8 @@ VulkanArgument::Kind convert(luisa::spirv::ArgumentInfo::Kind kind) {
 ResourceCreationInfo VulkanDevice::create_shader(const ShaderModule &module,
                                                  const ShaderOption &option) {
   backend::PreparedShader prepared{module, option, &backend::accel_traversal_library(),
-                                  &backend::bindless_library()};
+                                  &backend::bindless_library(),
+                                  _core->features.buffer_device_address};
   std::string failure = "cannot compile kernel " + prepared.display_name() + " for vulkan:";
   // spirv-opt would only add compile time: the drivers optimize themselves.
   luisa::spirv::CodegenOptions options;

@@ -244,6 +244,8 @@ std::string missing_capabilities(const Features &f,
       need(c, f.float64, "shaderFloat64");
     else if (c == "Int64Atomics")
       need(c, f.int64 && f.int64_atomics, "shaderInt64 and shaderBufferInt64Atomics");
+    else if (c == "PhysicalStorageBufferAddresses")
+      need(c, f.buffer_device_address, "bufferDeviceAddress");
   }
   return missing;
 }
@@ -349,8 +351,8 @@ std::vector<DeviceEntry> Instance::enumerate_devices() const {
 //===----------------------------------------------------------------------===//
 
 MemoryAllocator::MemoryAllocator(VkDevice device, VkPhysicalDevice physical,
-                                 VkDeviceSize block_size)
-    : _device{device}, _block_size{block_size} {
+                                 bool device_addresses, VkDeviceSize block_size)
+    : _device{device}, _device_addresses{device_addresses}, _block_size{block_size} {
   vkGetPhysicalDeviceMemoryProperties(physical, &_properties);
 }
 
@@ -365,6 +367,11 @@ MemoryAllocator::Block *MemoryAllocator::new_block(Pool &pool, VkDeviceSize size
   VkMemoryAllocateInfo info{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO};
   info.allocationSize = size;
   info.memoryTypeIndex = pool.type;
+  // Buffers (linear pools) may have device addresses.
+  VkMemoryAllocateFlagsInfo flags{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_FLAGS_INFO};
+  flags.flags = VK_MEMORY_ALLOCATE_DEVICE_ADDRESS_BIT;
+  if (_device_addresses && pool.linear)
+    info.pNext = &flags;
   auto block = std::make_unique<Block>();
   block->size = size;
   block->dedicated = dedicated;
@@ -584,6 +591,8 @@ std::shared_ptr<VulkanBuffer> create_vulkan_buffer(const std::shared_ptr<Core> &
   VkBufferCreateInfo info{VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO};
   info.size = buffer->allocated_bytes;
   info.usage = usage;
+  if (core->features.buffer_device_address)
+    info.usage |= VK_BUFFER_USAGE_SHADER_DEVICE_ADDRESS_BIT;
   info.sharingMode = VK_SHARING_MODE_EXCLUSIVE;
   check(vkCreateBuffer(core->device, &info, nullptr, &buffer->buffer), "vkCreateBuffer",
         "creating " + what + " of " + std::to_string(bytes) + " bytes on " + core->name);
@@ -598,6 +607,11 @@ std::shared_ptr<VulkanBuffer> create_vulkan_buffer(const std::shared_ptr<Core> &
   check(vkBindBufferMemory(core->device, buffer->buffer, buffer->memory.memory,
                            buffer->memory.offset),
         "vkBindBufferMemory", "creating " + what);
+  if (core->features.buffer_device_address) {
+    VkBufferDeviceAddressInfo address{VK_STRUCTURE_TYPE_BUFFER_DEVICE_ADDRESS_INFO};
+    address.buffer = buffer->buffer;
+    buffer->device_address = vkGetBufferDeviceAddress(core->device, &address);
+  }
   return buffer;
 }
 
@@ -1188,6 +1202,9 @@ VulkanDevice::VulkanDevice(std::shared_ptr<Instance> instance, const DeviceEntry
   on12.timelineSemaphore = VK_TRUE;
   on12.vulkanMemoryModel = has12.vulkanMemoryModel;
   on12.vulkanMemoryModelDeviceScope = has12.vulkanMemoryModelDeviceScope;
+  on12.bufferDeviceAddress = has12.bufferDeviceAddress;
+  // Kernels compute the addresses in 64-bit integers.
+  core.features.buffer_device_address = has12.bufferDeviceAddress && f.shaderInt64;
   core.features.int8 = has12.shaderInt8;
   core.features.int16 = f.shaderInt16;
   core.features.int64 = f.shaderInt64;
@@ -1228,7 +1245,8 @@ VulkanDevice::VulkanDevice(std::shared_ptr<Instance> instance, const DeviceEntry
     core.queues.push_back(std::make_unique<Queue>());
     vkGetDeviceQueue(core.device, *family, i, &core.queues.back()->queue);
   }
-  core.allocator = std::make_unique<MemoryAllocator>(core.device, core.physical);
+  core.allocator = std::make_unique<MemoryAllocator>(core.device, core.physical,
+                                                     core.features.buffer_device_address);
   VkCommandPoolCreateInfo pool{VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO};
   pool.flags = VK_COMMAND_POOL_CREATE_TRANSIENT_BIT;
   pool.queueFamilyIndex = *family;
@@ -1240,6 +1258,13 @@ VulkanDevice::VulkanDevice(std::shared_ptr<Instance> instance, const DeviceEntry
   if (const char *disabled = std::getenv("LUISA_VULKAN_DISABLE_FEATURES"))
     disable_features(disabled);
   _disk_cache = std::make_unique<ShaderCache>(ShaderCache::default_directory() / "vulkan");
+  // Bindless buffer slots hold device addresses where buffers have them.
+  if (core.features.buffer_device_address)
+    _bindless = std::make_unique<backend::BindlessHeaps>(
+        *this, [this] { return next_handle(); }, [this](uint64_t buffer) -> uint64_t {
+          std::shared_ptr<VulkanBuffer> b = _buffers.find(buffer);
+          return b ? b->device_address : 0;
+        });
 }
 
 void VulkanDevice::disable_features(const std::string &list) {
@@ -1257,6 +1282,7 @@ void VulkanDevice::disable_features(const std::string &list) {
   off("int64", f.int64);
   off("float16", f.float16);
   off("float64", f.float64);
+  off("buffer_device_address", f.buffer_device_address);
 }
 
 VulkanDevice::~VulkanDevice() noexcept {

@@ -89,6 +89,8 @@ struct Features {
   bool int8 = false, int16 = false, int64 = false, int64_atomics = false;
   bool float16 = false, float64 = false;
   bool storage8 = false, storage16 = false;
+  /// Buffers have device addresses: bindless buffer slots hold them.
+  bool buffer_device_address = false;
 };
 
 /// The capabilities of `capabilities` ("Int8", "Float64", ...) that a device
@@ -140,7 +142,9 @@ struct Allocation {
 /// Host-visible blocks stay mapped. Thread-safe.
 class MemoryAllocator {
 public:
-  MemoryAllocator(VkDevice device, VkPhysicalDevice physical,
+  /// With `device_addresses`, buffer memory is allocated so that buffers
+  /// may have device addresses.
+  MemoryAllocator(VkDevice device, VkPhysicalDevice physical, bool device_addresses,
                   VkDeviceSize block_size = VkDeviceSize{64} << 20);
   ~MemoryAllocator();
   MemoryAllocator(const MemoryAllocator &) = delete;
@@ -176,6 +180,7 @@ private:
   void release(Pool &pool, Block *block) noexcept;
 
   VkDevice _device;
+  bool _device_addresses;
   VkPhysicalDeviceMemoryProperties _properties{};
   VkDeviceSize _block_size;
   mutable std::mutex _mutex;
@@ -234,6 +239,8 @@ struct VulkanBuffer {
   size_t size_bytes = 0;
   VkDeviceSize allocated_bytes = 0;
   size_t element_stride = 0;
+  /// Where kernels find it (bufferDeviceAddress; else 0).
+  VkDeviceAddress device_address = 0;
   ~VulkanBuffer();
 };
 

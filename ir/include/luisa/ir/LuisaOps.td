@@ -989,6 +989,27 @@ def Luisa_BindlessSizeOp : Luisa_Op<"bindless_size", [Pure]> {
   }];
 }
 
+def Luisa_AddressReadOp : Luisa_Op<"address_read", [
+    MemoryEffects<[MemRead]>
+  ]> {
+  let summary = "read a 32-bit word at a device address";
+  let description = [{
+    Reads the 32-bit word at byte address `address` (a multiple of 4), an
+    address the runtime gave the kernel: a Vulkan buffer device address or,
+    on the CPU, a host pointer. luisa-lower-bindless makes it for backends
+    that put the addresses of buffers in bindless slots instead of copies;
+    any other address is undefined behaviour. OpenCL C 1.2 has no buffer
+    addresses, and its code generator rejects the op.
+
+    ```mlir
+    %w = luisa.address_read %address
+    ```
+  }];
+  let arguments = (ins I64:$address);
+  let results = (outs I32:$result);
+  let assemblyFormat = "$address attr-dict";
+}
+
 //===----------------------------------------------------------------------===//
 // Ray queries
 //===----------------------------------------------------------------------===//

@@ -62,9 +62,10 @@ mlir::LogicalResult lowerRayQueries(mlir::ModuleOp module, mlir::ModuleOp librar
                                     std::string &error);
 
 /// What luisa-lower-bindless does, with the heap library given as a module
-/// (in the same context). On failure `error` says why.
+/// (in the same context); `addresses` as its option. On failure `error`
+/// says why.
 mlir::LogicalResult lowerBindless(mlir::ModuleOp module, mlir::ModuleOp library,
-                                  std::string &error);
+                                  std::string &error, bool addresses = false);
 
 /// The named pipelines (docs/passes.md).
 void buildDefaultPipeline(mlir::OpPassManager &pm);

@@ -159,7 +159,10 @@ def LowerBindless : Pass<"luisa-lower-bindless", "::mlir::ModuleOp"> {
     bindless_heap.h); `luisa.bindless_buffer_read` becomes a call of
     `@luisa.bindless.buffer_address` and, when the address is valid, reads
     of the heap's words rebuilt into the element type in the memory layout
-    of docs/ir.md (zero otherwise); `luisa.bindless_buffer_size`,
+    of docs/ir.md (zero otherwise); with `addresses=true`, a call of
+    `@luisa.bindless.buffer_pointer` and `luisa.address_read`s of the words
+    at the device address it gives (for backends that put buffer addresses
+    in the slots instead of copies); `luisa.bindless_buffer_size`,
     `luisa.bindless_read`, `luisa.bindless_sample` and `luisa.bindless_size`
     become calls of the library's callables, which are copied into the
     module. A module without bindless arrays is left alone. Backends pass the
@@ -168,7 +171,9 @@ def LowerBindless : Pass<"luisa-lower-bindless", "::mlir::ModuleOp"> {
   }];
   let options = [
     Option<"library", "library", "std::string", /*default=*/"\"\"",
-           "the luisa module file holding the heap callables">
+           "the luisa module file holding the heap callables">,
+    Option<"addresses", "addresses", "bool", /*default=*/"false",
+           "read buffers at the device addresses in their slots">
   ];
 }
 

@@ -187,6 +187,18 @@ public:
     arg.stride = stride;
     arg.usage = ResourceUsage::READ;
   }
+  /// Backends record the buffer ranges a kernel reads through the addresses
+  /// in a bindless array, so that the scheduler orders it after their writes.
+  struct IndirectRead {
+    uint64_t handle;
+    size_t offset, size;
+  };
+  void add_indirect_read(uint64_t handle, size_t offset, size_t size) {
+    _indirect_reads.push_back({handle, offset, size});
+  }
+  [[nodiscard]] const std::vector<IndirectRead> &indirect_reads() const noexcept {
+    return _indirect_reads;
+  }
   /// Records how the kernel uses the resource of argument `index`.
   void set_usage(size_t index, ResourceUsage usage) noexcept {
     if (index < _arguments.size())
@@ -214,6 +226,7 @@ private:
   uint64_t _shader;
   std::string _kernel_name;
   std::vector<Argument> _arguments;
+  std::vector<IndirectRead> _indirect_reads;
   std::vector<std::byte> _uniforms;
   std::array<uint32_t, 3> _dispatch_size{1, 1, 1};
 };
