@@ -1,8 +1,9 @@
 //===- bindless.cpp - bindless arrays, texture sampling -------------------===//
 //
-// Buffers of any element type and textures in every float storage, read
-// through bindless arrays, against the host: texels decoded on the host
-// from the bytes uploaded (unorm, half, float; missing channels 0, 0, 0, 1),
+// Buffers of any element type and textures of float, int and uint texels in
+// every storage, read through bindless arrays, against the host: texels
+// decoded on the host from the bytes uploaded (unorm, half, float; integers
+// as floats; missing channels 0, 0, 0, 1),
 // sampled with the documented point and linear filters under each address
 // mode at coordinates inside and outside [0, 1]; empty and out-of-range
 // slots and indices read zero; writes after an update are seen.
@@ -67,13 +68,50 @@ std::vector<Texel> decode(PixelStorage storage, const std::vector<std::byte> &by
   return texels;
 }
 
+/// The texels of an integer texture as bindless samples see them: each
+/// channel's integer (8, 16 or 32 bits, signed in int textures, unsigned in
+/// uint ones) as a float.
+std::vector<Texel> decode_integers(PixelStorage storage, const std::vector<std::byte> &bytes,
+                                   size_t count, bool is_signed) {
+  uint32_t channels = pixel_storage_channel_count(storage);
+  size_t texel_size = pixel_storage_size(storage), channel_size = texel_size / channels;
+  std::vector<Texel> texels(count);
+  for (size_t i = 0; i < count; ++i) {
+    Texel t{0.f, 0.f, 0.f, 1.f};
+    for (uint32_t c = 0; c < channels; ++c) {
+      const std::byte *p = bytes.data() + i * texel_size + c * channel_size;
+      uint32_t bits = 0;
+      std::memcpy(&bits, p, channel_size);
+      if (is_signed && channel_size < 4 && (bits >> (8 * channel_size - 1)) != 0)
+        bits |= ~0u << (8 * channel_size);  // sign-extended
+      t[c] = is_signed ? float(int32_t(bits)) : float(bits);
+    }
+    texels[i] = t;
+  }
+  return texels;
+}
+
+constexpr const char *kTexelNames[] = {"float", "int", "uint"};
+template <typename T>
+constexpr size_t texel_index() {
+  return std::is_same_v<T, float> ? 0 : std::is_same_v<T, int> ? 1 : 2;
+}
+
 /// Random bytes for `count` texels; half and float channels get finite
-/// values in [-2, 2].
-std::vector<std::byte> random_texels(std::mt19937 &rng, PixelStorage storage, size_t count) {
+/// values in [-2, 2]; with `integers`, 32-bit channels integers in
+/// [-200000, 200000] (exact as floats).
+std::vector<std::byte> random_texels(std::mt19937 &rng, PixelStorage storage, size_t count,
+                                     bool integers = false) {
   std::vector<std::byte> bytes(count * pixel_storage_size(storage));
   std::uniform_int_distribution<int> byte{0, 255};
   std::uniform_real_distribution<float> value{-2.f, 2.f};
-  if (storage >= PixelStorage::HALF1 && storage <= PixelStorage::HALF4) {
+  std::uniform_int_distribution<int32_t> integer{-200000, 200000};
+  if (integers && storage >= PixelStorage::INT1 && storage <= PixelStorage::INT4) {
+    for (size_t i = 0; i < bytes.size(); i += 4) {
+      int32_t v = integer(rng);
+      std::memcpy(bytes.data() + i, &v, 4);
+    }
+  } else if (storage >= PixelStorage::HALF1 && storage <= PixelStorage::HALF4) {
     for (size_t i = 0; i < bytes.size(); i += 2) {
       auto h = _Float16(value(rng));
       std::memcpy(bytes.data() + i, &h, 2);
@@ -345,19 +383,19 @@ TEST_F(Conformance, TextureSamplingInEveryStorageFilterAndAddressMode) {
   auto shader = device().compile(sample);
   Buffer<float3> point_buffer = upload(points);
   Buffer<float4> out = zeros<float4>(points.size() * 8);
-  for (PixelStorage storage :
-       {PixelStorage::BYTE1, PixelStorage::BYTE2, PixelStorage::BYTE4, PixelStorage::SHORT1,
-        PixelStorage::SHORT2, PixelStorage::SHORT4, PixelStorage::HALF1, PixelStorage::HALF2,
-        PixelStorage::HALF4, PixelStorage::FLOAT1, PixelStorage::FLOAT2, PixelStorage::FLOAT4}) {
-    Image<float> image = device().create_image<float>(storage, w, h);
-    std::vector<std::byte> bytes = random_texels(rng, storage, w * h);
+  auto check = [&]<typename T>(PixelStorage storage) {
+    Image<T> image = device().create_image<T>(storage, w, h);
+    std::vector<std::byte> bytes = random_texels(rng, storage, w * h, !std::is_same_v<T, float>);
     BindlessArray heap = device().create_bindless_array(8);
     std::vector<HostMips> host;
+    std::vector<Texel> texels = std::is_same_v<T, float>
+                                    ? decode(storage, bytes, w * h)
+                                    : decode_integers(storage, bytes, w * h, std::is_same_v<T, int>);
     for (uint32_t filter = 0; filter < 2; ++filter)
       for (uint32_t a = 0; a < 4; ++a) {
         Sampler sampler{filter ? Sampler::Filter::LINEAR : Sampler::Filter::POINT, kAddresses[a]};
         heap.emplace_on_update(filter * 4 + a, image, sampler);
-        host.push_back({{{decode(storage, bytes, w * h), int(w), int(h), 1, sampler}}});
+        host.push_back({{{texels, int(w), int(h), 1, sampler}}});
       }
     stream() << image.copy_from(bytes.data()) << heap.update()
              << shader(heap, point_buffer, out).dispatch(uint32_t(points.size()));
@@ -367,13 +405,30 @@ TEST_F(Conformance, TextureSamplingInEveryStorageFilterAndAddressMode) {
       for (uint32_t slot = 0; slot < 8; ++slot) {
         Texel want = host[slot].sample(points[i].x, points[i].y, 0.f);
         for (int c = 0; c < 4; ++c)
-          if (std::abs(got[i * 8 + slot][c] - want[c]) > 1e-6f && ++failures <= 5)
-            ADD_FAILURE() << "storage " << int(storage) << ", "
-                          << (slot < 4 ? "point" : "linear") << " " << kAddressNames[slot % 4]
-                          << " at (" << points[i].x << ", " << points[i].y << ") channel " << c
-                          << ": " << got[i * 8 + slot][c] << ", want " << want[c];
+          if (std::abs(got[i * 8 + slot][c] - want[c]) > 1e-6f * std::max(1.f, std::abs(want[c])) &&
+              ++failures <= 5)
+            ADD_FAILURE() << kTexelNames[texel_index<T>()] << " texels, storage " << int(storage)
+                          << ", " << (slot < 4 ? "point" : "linear") << " "
+                          << kAddressNames[slot % 4] << " at (" << points[i].x << ", "
+                          << points[i].y << ") channel " << c << ": " << got[i * 8 + slot][c]
+                          << ", want " << want[c];
       }
-    EXPECT_EQ(failures, 0u) << "storage " << int(storage);
+    EXPECT_EQ(failures, 0u) << kTexelNames[texel_index<T>()] << " texels, storage "
+                            << int(storage);
+  };
+  // Float images in every storage they may have; int and uint images in
+  // theirs (8-, 16- and 32-bit integers), sampled as floats.
+  for (PixelStorage storage :
+       {PixelStorage::BYTE1, PixelStorage::BYTE2, PixelStorage::BYTE4, PixelStorage::SHORT1,
+        PixelStorage::SHORT2, PixelStorage::SHORT4, PixelStorage::HALF1, PixelStorage::HALF2,
+        PixelStorage::HALF4, PixelStorage::FLOAT1, PixelStorage::FLOAT2, PixelStorage::FLOAT4})
+    check.operator()<float>(storage);
+  for (PixelStorage storage :
+       {PixelStorage::BYTE1, PixelStorage::BYTE2, PixelStorage::BYTE4, PixelStorage::SHORT1,
+        PixelStorage::SHORT2, PixelStorage::SHORT4, PixelStorage::INT1, PixelStorage::INT2,
+        PixelStorage::INT4}) {
+    check.operator()<int>(storage);
+    check.operator()<uint>(storage);
   }
 }
 
@@ -388,16 +443,19 @@ TEST_F(Conformance, VolumeSamplingIsTrilinear) {
     };
   };
   auto shader = device().compile(sample);
-  for (PixelStorage storage : {PixelStorage::BYTE4, PixelStorage::HALF2, PixelStorage::FLOAT4}) {
-    Volume<float> volume = device().create_volume<float>(storage, w, h, d);
-    std::vector<std::byte> bytes = random_texels(rng, storage, w * h * d);
+  auto check = [&]<typename T>(PixelStorage storage) {
+    Volume<T> volume = device().create_volume<T>(storage, w, h, d);
+    std::vector<std::byte> bytes = random_texels(rng, storage, w * h * d, !std::is_same_v<T, float>);
+    std::vector<Texel> texels =
+        std::is_same_v<T, float> ? decode(storage, bytes, w * h * d)
+                                 : decode_integers(storage, bytes, w * h * d, std::is_same_v<T, int>);
     BindlessArray heap = device().create_bindless_array(8);
     std::vector<HostMips> host;
     for (uint32_t filter = 0; filter < 2; ++filter)
       for (uint32_t a = 0; a < 4; ++a) {
         Sampler sampler{filter ? Sampler::Filter::LINEAR : Sampler::Filter::POINT, kAddresses[a]};
         heap.emplace_on_update(filter * 4 + a, volume, sampler);
-        host.push_back({{{decode(storage, bytes, w * h * d), int(w), int(h), int(d), sampler, true}}});
+        host.push_back({{{texels, int(w), int(h), int(d), sampler, true}}});
       }
     Buffer<float3> point_buffer = upload(points);
     Buffer<float4> out = zeros<float4>(points.size() * 8);
@@ -409,14 +467,19 @@ TEST_F(Conformance, VolumeSamplingIsTrilinear) {
       for (uint32_t slot = 0; slot < 8; ++slot) {
         Texel want = host[slot].sample(points[i].x, points[i].y, points[i].z);
         for (int c = 0; c < 4; ++c)
-          if (std::abs(got[i * 8 + slot][c] - want[c]) > 1e-6f && ++failures <= 5)
-            ADD_FAILURE() << "volume storage " << int(storage) << " slot " << slot << " at ("
-                          << points[i].x << ", " << points[i].y << ", " << points[i].z
-                          << ") channel " << c << ": " << got[i * 8 + slot][c] << ", want "
-                          << want[c];
+          if (std::abs(got[i * 8 + slot][c] - want[c]) > 1e-6f * std::max(1.f, std::abs(want[c])) &&
+              ++failures <= 5)
+            ADD_FAILURE() << kTexelNames[texel_index<T>()] << " volume storage " << int(storage)
+                          << " slot " << slot << " at (" << points[i].x << ", " << points[i].y
+                          << ", " << points[i].z << ") channel " << c << ": "
+                          << got[i * 8 + slot][c] << ", want " << want[c];
       }
     EXPECT_EQ(failures, 0u);
-  }
+  };
+  for (PixelStorage storage : {PixelStorage::BYTE4, PixelStorage::HALF2, PixelStorage::FLOAT4})
+    check.operator()<float>(storage);
+  check.operator()<int>(PixelStorage::INT2);
+  check.operator()<uint>(PixelStorage::SHORT4);
 }
 
 TEST_F(Conformance, BindlessTexelReadsSizesAndUpdates) {
@@ -517,20 +580,30 @@ TEST_F(Conformance, MipLevelsAndSrgbDecoding) {
   for (size_t i = 0; i < srgb.size(); ++i)
     for (int c = 0; c < 3; ++c)
       srgb[i][c] = srgb_to_linear(uint8_t(bytes[4 * i + c]));
+  // And a uint image (INT2), whose levels are made from its texels as floats.
+  Image<uint> integer_image = device().create_image<uint>(PixelStorage::INT2, w, h);
+  std::vector<std::byte> integer_bytes = random_texels(rng, PixelStorage::INT2, w * h, true);
+  std::vector<Texel> integers = decode_integers(PixelStorage::INT2, integer_bytes, w * h, false);
   struct Case {
     Sampler sampler;
     TextureOptions options;
+    bool integer = false;
   };
   std::vector<Case> cases{{Sampler::point(Sampler::Address::REPEAT), {0, false}},
                           {Sampler::linear(Sampler::Address::CLAMP), {0, false}},
                           {Sampler::linear(Sampler::Address::MIRROR), {3, true}},
-                          {Sampler::point(Sampler::Address::ZERO), {1, true}}};
+                          {Sampler::point(Sampler::Address::ZERO), {1, true}},
+                          {Sampler::linear(Sampler::Address::REPEAT), {0, false}, true}};
   BindlessArray heap = device().create_bindless_array(cases.size());
   std::vector<HostMips> host;
   for (size_t k = 0; k < cases.size(); ++k) {
-    heap.emplace_on_update(k, image, cases[k].sampler, cases[k].options);
+    if (cases[k].integer)
+      heap.emplace_on_update(k, integer_image, cases[k].sampler, cases[k].options);
+    else
+      heap.emplace_on_update(k, image, cases[k].sampler, cases[k].options);
     HostMips mips;
-    mips.levels.push_back({cases[k].options.srgb ? srgb : linear, int(w), int(h), 1, cases[k].sampler});
+    mips.levels.push_back({cases[k].integer ? integers : cases[k].options.srgb ? srgb : linear,
+                           int(w), int(h), 1, cases[k].sampler});
     uint32_t levels = cases[k].options.mip_levels == 0 ? 4u : cases[k].options.mip_levels;
     while (mips.levels.size() < levels)
       mips.levels.push_back(downsample(mips.levels.back()));
@@ -567,7 +640,8 @@ TEST_F(Conformance, MipLevelsAndSrgbDecoding) {
   Buffer<float4> out = zeros<float4>(points.size() * levels.size() * cases.size());
   Buffer<float4> texels = zeros<float4>(500);
   Buffer<uint2> sizes = zeros<uint2>(5);
-  stream() << image.copy_from(bytes.data()) << heap.update()
+  stream() << image.copy_from(bytes.data()) << integer_image.copy_from(integer_bytes.data())
+           << heap.update()
            << sample_shader(heap, point_buffer, level_buffer, out).dispatch(uint32_t(points.size()))
            << read_shader(heap, texels, sizes).dispatch(500);
   std::vector<float4> got = download(out);
@@ -578,7 +652,8 @@ TEST_F(Conformance, MipLevelsAndSrgbDecoding) {
         Texel want = host[k].sample(points[i].x, points[i].y, 0.f, levels[l]);
         const float4 &g = got[(i * levels.size() + l) * cases.size() + k];
         for (int c = 0; c < 4; ++c)
-          if (std::abs(g[c] - want[c]) > 1e-6f && ++failures <= 5)
+          if (std::abs(g[c] - want[c]) > 1e-6f * std::max(1.f, std::abs(want[c])) &&
+              ++failures <= 5)
             ADD_FAILURE() << "case " << k << " level " << levels[l] << " at (" << points[i].x
                           << ", " << points[i].y << ") channel " << c << ": " << g[c]
                           << ", want " << want[c];
@@ -687,4 +762,12 @@ TEST_F(Conformance, MipLevelsAndSrgbDecoding) {
   Image<float> half_image = device().create_image<float>(PixelStorage::HALF4, 4, 4);
   EXPECT_THROW(heap.emplace_on_update(0, half_image, Sampler{}, {1, true}), RuntimeError);
   EXPECT_THROW(heap.emplace_on_update(0, half_image, Sampler{}, {4, false}), RuntimeError);
+  // sRGB decoding is for float texels only (8-bit integers are not colours).
+  Image<uint> byte_integers = device().create_image<uint>(PixelStorage::BYTE4, 4, 4);
+  try {
+    heap.emplace_on_update(0, byte_integers, Sampler{}, {1, true});
+    ADD_FAILURE() << "sRGB decoding of integer texels accepted";
+  } catch (const RuntimeError &e) {
+    EXPECT_THAT(e.what(), HasSubstr("sRGB decoding needs a float image or volume"));
+  }
 }

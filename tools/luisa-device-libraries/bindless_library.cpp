@@ -227,9 +227,10 @@ std::string record_bindless_library() {
       {detail::name_of(*size3d.function()), "luisa.bindless.size3d"}});
 }
 
-/// The kernels that pack a float image or volume into a heap: one thread per
-/// texel, four words each; sRGB colour channels through the heap's table.
-ShaderModule bindless_pack_module(uint32_t dimension) {
+/// The kernels that pack an image or volume into a heap: one thread per
+/// texel, four words each (integer texels converted to float); sRGB colour
+/// channels through the heap's table.
+ShaderModule bindless_pack_module(uint32_t dimension, uint32_t texel) {
   auto store = [](BufferVar<uint> &heap, Expr<uint> base, Float4 t, Expr<uint> srgb,
                   Expr<uint> table) {
     $if (srgb != 0u) {
@@ -241,21 +242,30 @@ ShaderModule bindless_pack_module(uint32_t dimension) {
     for (uint32_t c = 0; c < 4; ++c)
       heap.write(base + c, as<uint>(t[c]));
   };
-  if (dimension == 2) {
-    Kernel2D pack = [&](ImageFloat image, BufferVar<uint> heap, UInt word_offset, UInt srgb,
-                        UInt table) {
-      UInt2 p = dispatch_id().xy();
-      store(heap, word_offset + 4u * (p.y * dispatch_size().x + p.x), image.read(p), srgb, table);
+  auto pack = [&]<typename T>() {
+    if (dimension == 2) {
+      Kernel2D kernel = [&](ImageVar<T> image, BufferVar<uint> heap, UInt word_offset, UInt srgb,
+                            UInt table) {
+        UInt2 p = dispatch_id().xy();
+        store(heap, word_offset + 4u * (p.y * dispatch_size().x + p.x),
+              cast<float4>(image.read(p)), srgb, table);
+      };
+      return kernel.shader_module();
+    }
+    Kernel3D kernel = [&](VolumeVar<T> volume, BufferVar<uint> heap, UInt word_offset, UInt srgb,
+                          UInt table) {
+      UInt3 p = dispatch_id();
+      UInt3 n = dispatch_size();
+      store(heap, word_offset + 4u * ((p.z * n.y + p.y) * n.x + p.x),
+            cast<float4>(volume.read(p)), srgb, table);
     };
-    return pack.shader_module();
-  }
-  Kernel3D pack = [&](VolumeVar<float> volume, BufferVar<uint> heap, UInt word_offset, UInt srgb,
-                      UInt table) {
-    UInt3 p = dispatch_id();
-    UInt3 n = dispatch_size();
-    store(heap, word_offset + 4u * ((p.z * n.y + p.y) * n.x + p.x), volume.read(p), srgb, table);
+    return kernel.shader_module();
   };
-  return pack.shader_module();
+  if (texel == 1)
+    return pack.operator()<int>();
+  if (texel == 2)
+    return pack.operator()<uint>();
+  return pack.operator()<float>();
 }
 
 /// The kernel that makes a mip level from the one before: each texel the

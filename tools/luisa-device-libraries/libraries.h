@@ -21,9 +21,10 @@ namespace luisa::compute::backend {
 [[nodiscard]] std::string record_accel_traversal();
 /// MLIR bytecode of a module holding the heap callables (bindless_heap.h).
 [[nodiscard]] std::string record_bindless_library();
-/// The kernels that pack a float image (2) or volume (3) into a heap, and
-/// that make a mip level from the one before.
-[[nodiscard]] ShaderModule bindless_pack_module(uint32_t dimension);
+/// The kernels that pack an image (2) or volume (3) of float (0), int (1) or
+/// uint (2) texels into a heap, and that make a mip level from the one
+/// before.
+[[nodiscard]] ShaderModule bindless_pack_module(uint32_t dimension, uint32_t texel);
 [[nodiscard]] ShaderModule bindless_downsample_module();
 
 } // namespace luisa::compute::backend

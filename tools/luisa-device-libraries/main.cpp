@@ -52,8 +52,23 @@ int main(int argc, char **argv) {
            "do not edit.\n";
     write_bytes(out, "kAccelTraversal", backend::record_accel_traversal());
     write_bytes(out, "kBindlessLibrary", backend::record_bindless_library());
-    write_kernel(out, "kBindlessPack2D", backend::bindless_pack_module(2));
-    write_kernel(out, "kBindlessPack3D", backend::bindless_pack_module(3));
+    // The packing kernels of images and volumes of float, int and uint
+    // texels, and a table of them by dimension and texel type.
+    const char *texels[] = {"Float", "Int", "Uint"};
+    std::string table = "constexpr RecordedKernel kBindlessPack[2][3] = {";
+    for (uint32_t dimension : {2u, 3u}) {
+      table += "{";
+      for (uint32_t texel = 0; texel < 3; ++texel) {
+        std::string name = "kBindlessPack" + std::to_string(dimension) + "D" + texels[texel];
+        write_kernel(out, name.c_str(), backend::bindless_pack_module(dimension, texel));
+        table += "{" + name + "_symbol, " + name + "_dimension, " + name + "_bytecode, sizeof(" +
+                 name + "_bytecode)}, ";
+      }
+      table += "}, ";
+    }
+    out << "struct RecordedKernel {\n  const char *symbol;\n  uint32_t dimension;\n"
+           "  const unsigned char *bytecode;\n  size_t size;\n};\n"
+        << table << "};\n";
     write_kernel(out, "kBindlessDownsample", backend::bindless_downsample_module());
     if (!out.flush()) {
       std::fprintf(stderr, "%s: cannot write %s\n", argv[0], argv[1]);

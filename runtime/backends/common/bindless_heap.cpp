@@ -181,7 +181,9 @@ void BindlessHeaps::prepare_use(Array &array, CommandList &out) {
                                                    slot.heap_offset, r.size_bytes);
     } else {
       uint32_t dimension = r.kind == Kind::IMAGE ? 2 : 3;
-      const Kernel &pack_kernel = kernel(_pack[dimension - 2], bindless_pack_module(dimension));
+      uint32_t texel = uint32_t(r.texel);
+      const Kernel &pack_kernel =
+          kernel(_pack[dimension - 2][texel], bindless_pack_module(dimension, texel));
       auto pack_level = [&](uint64_t texture, size_t word_offset, std::array<uint32_t, 3> extent) {
         auto pack = std::make_unique<ShaderDispatchCommand>(pack_kernel.shader, "luisa_bindless_pack");
         pack->encode_texture(texture);

@@ -54,12 +54,13 @@ inline constexpr uint32_t kBindlessSlotWords = 8;
 inline constexpr uint32_t kBindlessSrgbTableWords = 256;
 
 /// The heap access and sampling callables as MLIR bytecode (the library
-/// luisa-lower-bindless links), and the kernels that pack a float image (2)
-/// or volume (3) into a heap and make a mip level from the one before:
+/// luisa-lower-bindless links), and the kernels that pack an image (2) or
+/// volume (3) of float (0), int (1) or uint (2) texels into a heap (as
+/// floats) and make a mip level from the one before:
 /// written in the DSL (tools/luisa-device-libraries/bindless_library.cpp),
 /// recorded at build time (device_libraries.cpp).
 [[nodiscard]] const std::string &bindless_library();
-[[nodiscard]] ShaderModule bindless_pack_module(uint32_t dimension);
+[[nodiscard]] ShaderModule bindless_pack_module(uint32_t dimension, uint32_t texel);
 [[nodiscard]] ShaderModule bindless_downsample_module();
 
 class BindlessHeaps {
@@ -118,13 +119,13 @@ private:
   std::atomic<size_t> _count{0};
   /// Writes seen per buffer or texture handle.
   std::unordered_map<uint64_t, uint64_t> _writes;
-  /// The kernels that pack textures (2D, 3D) and generate mip levels,
-  /// compiled on first use.
+  /// The kernels that pack textures (2D, 3D; float, int, uint texels) and
+  /// generate mip levels, compiled on first use.
   struct Kernel {
     uint64_t shader = invalid_resource_handle;
     std::vector<ResourceUsage> usage;
   };
-  Kernel _pack[2];
+  Kernel _pack[2][3];
   Kernel _downsample;
   Kernel &kernel(Kernel &k, const ShaderModule &module);
 };

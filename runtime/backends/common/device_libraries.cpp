@@ -32,10 +32,10 @@ const std::string &bindless_library() {
   return library;
 }
 
-ShaderModule bindless_pack_module(uint32_t dimension) {
-  if (dimension == 2)
-    return {kBindlessPack2D_symbol, kBindlessPack2D_dimension, bytes(kBindlessPack2D_bytecode), {}};
-  return {kBindlessPack3D_symbol, kBindlessPack3D_dimension, bytes(kBindlessPack3D_bytecode), {}};
+ShaderModule bindless_pack_module(uint32_t dimension, uint32_t texel) {
+  const RecordedKernel &k = kBindlessPack[dimension == 2 ? 0 : 1][texel];
+  return {k.symbol, k.dimension,
+          std::string(reinterpret_cast<const char *>(k.bytecode), k.size), {}};
 }
 
 ShaderModule bindless_downsample_module() {

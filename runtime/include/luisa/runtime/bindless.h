@@ -1,7 +1,7 @@
 //===- bindless.h - bindless arrays of buffers and textures -----*- C++ -*-===//
 //
 // A BindlessArray is a fixed number of slots, each empty or referencing a
-// buffer view or a float image or volume with its sampler. Kernels index it
+// buffer view or an image or volume with its sampler. Kernels index it
 // at run time (luisa/dsl/bindless.h):
 //
 //   BindlessArray heap = device.create_bindless_array(64);
@@ -27,6 +27,7 @@
 #include <algorithm>
 #include <span>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 namespace luisa::compute {
@@ -56,30 +57,36 @@ public:
   void emplace_on_update(size_t slot, const Buffer<T> &buffer) {
     emplace_on_update(slot, buffer.view());
   }
-  /// Slot `slot` references a float image or volume, sampled with
-  /// `sampler`, with the mip levels and colour decoding of `options`.
-  void emplace_on_update(size_t slot, const ImageView<float> &image, Sampler sampler = {},
+  /// Slot `slot` references an image or volume, sampled with `sampler`,
+  /// with the mip levels and colour decoding of `options`. Texels of
+  /// integer images (int or uint) are sampled as floats (exact up to 2^24).
+  template <typename T>
+  void emplace_on_update(size_t slot, const ImageView<T> &image, Sampler sampler = {},
                          TextureOptions options = {}) {
-    emplace_texture(slot, image.valid(), image.handle(), image.storage(),
+    emplace_texture(slot, image.valid(), image.handle(), image.storage(), texel_of<T>(),
                     {image.size().x, image.size().y, 1u}, 2, sampler, options);
   }
-  void emplace_on_update(size_t slot, const Image<float> &image, Sampler sampler = {},
+  template <typename T>
+  void emplace_on_update(size_t slot, const Image<T> &image, Sampler sampler = {},
                          TextureOptions options = {}) {
     emplace_on_update(slot, image.view(), sampler, options);
   }
-  void emplace_on_update(size_t slot, const VolumeView<float> &volume, Sampler sampler = {},
+  template <typename T>
+  void emplace_on_update(size_t slot, const VolumeView<T> &volume, Sampler sampler = {},
                          TextureOptions options = {}) {
-    emplace_texture(slot, volume.valid(), volume.handle(), volume.storage(), volume.size(), 3,
-                    sampler, options);
+    emplace_texture(slot, volume.valid(), volume.handle(), volume.storage(), texel_of<T>(),
+                    volume.size(), 3, sampler, options);
   }
-  void emplace_on_update(size_t slot, const Volume<float> &volume, Sampler sampler = {},
+  template <typename T>
+  void emplace_on_update(size_t slot, const Volume<T> &volume, Sampler sampler = {},
                          TextureOptions options = {}) {
     emplace_on_update(slot, volume.view(), sampler, options);
   }
   /// Slot `slot` references the mip levels `levels` (level 0 first, each
-  /// level max(1, size >> 1) of the one before, any float storage), sampled
+  /// level max(1, size >> 1) of the one before, any storage of T), sampled
   /// with `sampler`; `srgb` as in TextureOptions, for every level.
-  void emplace_on_update(size_t slot, std::span<const ImageView<float>> levels, Sampler sampler,
+  template <typename T>
+  void emplace_on_update(size_t slot, std::span<const ImageView<T>> levels, Sampler sampler,
                          bool srgb = false) {
     check(slot, !levels.empty(), "mip level list");
     for (size_t l = 0; l < levels.size(); ++l) {
@@ -97,6 +104,11 @@ public:
     emplace_on_update(slot, levels[0], sampler, TextureOptions{uint32_t(levels.size()), srgb});
     for (size_t l = 1; l < levels.size(); ++l)
       _pending.back().levels.push_back(levels[l].handle());
+  }
+  template <typename T>
+  void emplace_on_update(size_t slot, const std::vector<ImageView<T>> &levels, Sampler sampler,
+                         bool srgb = false) {
+    emplace_on_update(slot, std::span<const ImageView<T>>{levels}, sampler, srgb);
   }
   /// Empties slot `slot`.
   void remove_on_update(size_t slot) {
@@ -117,6 +129,17 @@ public:
   }
 
 private:
+  template <typename T>
+  static constexpr BindlessModification::Texel texel_of() noexcept {
+    static_assert(std::is_same_v<T, float> || std::is_same_v<T, int> || std::is_same_v<T, uint>,
+                  "bindless textures have float, int or uint texels");
+    if constexpr (std::is_same_v<T, float>)
+      return BindlessModification::Texel::FLOAT;
+    else if constexpr (std::is_same_v<T, int>)
+      return BindlessModification::Texel::INT;
+    else
+      return BindlessModification::Texel::UINT;
+  }
   void check(size_t slot, bool valid, const char *what) const {
     if (slot >= _size)
       throw RuntimeError("bindless array: slot " + std::to_string(slot) +
@@ -126,13 +149,14 @@ private:
                          " was moved from or never created");
   }
   void emplace_texture(size_t slot, bool valid, uint64_t handle, PixelStorage storage,
-                       Vector<uint, 3> extent, uint32_t dimension, Sampler sampler,
-                       TextureOptions options) {
+                       BindlessModification::Texel texel, Vector<uint, 3> extent,
+                       uint32_t dimension, Sampler sampler, TextureOptions options) {
     bool image = dimension == 2;
     check(slot, valid, image ? "image" : "volume");
-    if (options.srgb && storage > PixelStorage::BYTE4)
+    if (options.srgb && (storage > PixelStorage::BYTE4 || texel != BindlessModification::Texel::FLOAT))
       throw RuntimeError("bindless array: slot " + std::to_string(slot) +
-                         ": sRGB decoding needs an 8-bit unorm storage (BYTE1, BYTE2 or BYTE4)");
+                         ": sRGB decoding needs a float image or volume in an 8-bit unorm "
+                         "storage (BYTE1, BYTE2 or BYTE4)");
     uint32_t largest = std::max({extent.x, extent.y, image ? 1u : extent.z});
     uint32_t full_chain = 1;
     while (largest >> full_chain)
@@ -148,6 +172,7 @@ private:
     m.slot = slot;
     m.kind = image ? BindlessModification::Kind::IMAGE : BindlessModification::Kind::VOLUME;
     m.handle = handle;
+    m.texel = texel;
     m.sampler = sampler;
     m.extent[0] = extent.x;
     m.extent[1] = extent.y;

@@ -343,7 +343,10 @@ struct BindlessModification {
   /// Buffers: the view's byte range.
   size_t offset_bytes = 0;
   size_t size_bytes = 0;
-  /// Images and volumes: the sampler, the size in texels and the options.
+  /// Images and volumes: their texel type (integer texels are sampled as
+  /// floats), the sampler, the size in texels and the options.
+  enum class Texel : uint8_t { FLOAT, INT, UINT };
+  Texel texel = Texel::FLOAT;
   Sampler sampler;
   uint32_t extent[3] = {0, 0, 0};
   TextureOptions options;
