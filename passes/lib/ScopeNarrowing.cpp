@@ -38,9 +38,6 @@ llvm::SetVector<Operation *> usesOf(VarOp var) {
   return uses;
 }
 
-/// The op of `block` that is or contains `op`, or null.
-Operation *ancestorIn(Block *block, Operation *op) { return block->findAncestorOpInBlock(*op); }
-
 /// The innermost region that holds every op of `ops`.
 Region *commonRegion(ArrayRef<Operation *> ops) {
   Region *region = ops.front()->getParentRegion();
