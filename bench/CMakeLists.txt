@@ -24,3 +24,8 @@ add_executable(luisa-bench-rays raytracing.cpp)
 target_link_libraries(luisa-bench-rays PRIVATE
   LuisaDSL LuisaRuntime luisa_compile_options embree TBB::tbb)
 target_compile_options(luisa-bench-rays PRIVATE -O3)
+
+# What reading a buffer through a bindless array costs, beside a plain argument.
+add_executable(luisa-bench-bindless bindless.cpp)
+target_link_libraries(luisa-bench-bindless PRIVATE
+  LuisaDSL LuisaRuntime luisa_compile_options benchmark::benchmark)

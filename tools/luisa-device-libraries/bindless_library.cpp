@@ -44,6 +44,22 @@ struct SlotRecord {
   }
 };
 
+/// The first four words of slot `slot`'s record (all a buffer slot has),
+/// or zeros for a slot past the end: buffer reads need no more.
+struct BufferRecord {
+  UInt kind, offset, size, high;
+  BufferRecord(const BufferVar<uint> &heap, Expr<uint> slot)
+      : kind{0u}, offset{0u}, size{0u}, high{0u} {
+    $if (slot < heap.read(0u)) {
+      UInt base = kBindlessHeaderWords + kBindlessSlotWords * slot;
+      kind = heap.read(base);
+      offset = heap.read(base + 1u);
+      size = heap.read(base + 2u);
+      high = heap.read(base + 3u);
+    };
+  }
+};
+
 /// One mip level of a texture slot: its texels' word offset and size.
 struct Level {
   UInt offset, a, b, c;
@@ -136,28 +152,30 @@ Float4 sample(const BufferVar<uint> &heap, const SlotRecord &r, Expr<float3> uvw
 std::string record_bindless_library() {
   // The byte offset of element `index` of the buffer in `slot`, or ~0u.
   Callable buffer_address = [](BufferVar<uint> heap, UInt slot, UInt index, UInt stride) {
-    SlotRecord r{heap, slot};
+    BufferRecord r{heap, slot};
     UInt address = ~0u;
-    $if (r.kind == 1u & index < r.a / stride) { address = r.offset + index * stride; };
+    $if (r.kind == 1u & index < r.size / stride) { address = r.offset + index * stride; };
     return address;
   };
   // The device address of element `index` of the buffer in `slot`, or 0:
   // where the record holds it (kind 4), else in the heap's copy, at the
   // heap's own address (header words 2 and 3).
   Callable buffer_pointer = [](BufferVar<uint> heap, UInt slot, UInt index, UInt stride) {
-    SlotRecord r{heap, slot};
+    BufferRecord r{heap, slot};
     ULong pointer = ulong{0};
-    $if ((r.kind == 1u | r.kind == 4u) & index < r.a / stride) {
-      ULong base = ite(r.kind == 4u, cast<ulong>(r.b) << ulong{32} | cast<ulong>(r.offset),
-                       (cast<ulong>(heap.read(3u)) << ulong{32} | cast<ulong>(heap.read(2u))) +
-                           cast<ulong>(r.offset));
-      pointer = base + cast<ulong>(index * stride);
+    $if (r.kind == 4u & index < r.size / stride) {
+      pointer = (cast<ulong>(r.high) << ulong{32} | cast<ulong>(r.offset)) +
+                cast<ulong>(index * stride);
+    }
+    $elif (r.kind == 1u & index < r.size / stride) {
+      pointer = (cast<ulong>(heap.read(3u)) << ulong{32} | cast<ulong>(heap.read(2u))) +
+                cast<ulong>(r.offset + index * stride);
     };
     return pointer;
   };
   Callable buffer_size = [](BufferVar<uint> heap, UInt slot, UInt stride) {
-    SlotRecord r{heap, slot};
-    return ite(r.kind == 1u | r.kind == 4u, r.a / stride, 0u);
+    BufferRecord r{heap, slot};
+    return ite(r.kind == 1u | r.kind == 4u, r.size / stride, 0u);
   };
   auto texel_read = [](bool volume) {
     return [volume](BufferVar<uint> heap, UInt slot, Int3 p, Int level) {
