@@ -39,9 +39,18 @@ namespace {
 
 using Texel = std::array<float, 4>;
 
-/// The texels of a float texture as kernels read them, decoded on the host
-/// from the bytes in `storage`.
-std::vector<Texel> decode(PixelStorage storage, const std::vector<std::byte> &bytes, size_t count) {
+constexpr const char *kTexelNames[] = {"float", "int", "uint"};
+template <typename T>
+constexpr uint32_t texel_index() {
+  return std::is_same_v<T, float> ? 0 : std::is_same_v<T, int> ? 1 : 2;
+}
+
+/// The texels of a texture as bindless samples read them, decoded on the
+/// host from the bytes in `storage`: float texels (texel 0) as float images
+/// read them; int (1) and uint (2) texels as each channel's integer (8, 16
+/// or 32 bits, signed in int textures) converted to float.
+std::vector<Texel> decode(PixelStorage storage, const std::vector<std::byte> &bytes, size_t count,
+                          uint32_t texel = 0) {
   uint32_t channels = pixel_storage_channel_count(storage);
   size_t texel_size = pixel_storage_size(storage), channel_size = texel_size / channels;
   std::vector<Texel> texels(count);
@@ -49,7 +58,13 @@ std::vector<Texel> decode(PixelStorage storage, const std::vector<std::byte> &by
     Texel t{0.f, 0.f, 0.f, 1.f};
     for (uint32_t c = 0; c < channels; ++c) {
       const std::byte *p = bytes.data() + i * texel_size + c * channel_size;
-      if (storage <= PixelStorage::BYTE4) {
+      if (texel != 0) {
+        uint32_t bits = 0;
+        std::memcpy(&bits, p, channel_size);
+        if (texel == 1 && channel_size < 4 && (bits >> (8 * channel_size - 1)) != 0)
+          bits |= ~0u << (8 * channel_size);  // sign-extended
+        t[c] = texel == 1 ? float(int32_t(bits)) : float(bits);
+      } else if (storage <= PixelStorage::BYTE4) {
         t[c] = float(uint8_t(*p)) / 255.f;
       } else if (storage <= PixelStorage::SHORT4) {
         uint16_t s;
@@ -66,35 +81,6 @@ std::vector<Texel> decode(PixelStorage storage, const std::vector<std::byte> &by
     texels[i] = t;
   }
   return texels;
-}
-
-/// The texels of an integer texture as bindless samples see them: each
-/// channel's integer (8, 16 or 32 bits, signed in int textures, unsigned in
-/// uint ones) as a float.
-std::vector<Texel> decode_integers(PixelStorage storage, const std::vector<std::byte> &bytes,
-                                   size_t count, bool is_signed) {
-  uint32_t channels = pixel_storage_channel_count(storage);
-  size_t texel_size = pixel_storage_size(storage), channel_size = texel_size / channels;
-  std::vector<Texel> texels(count);
-  for (size_t i = 0; i < count; ++i) {
-    Texel t{0.f, 0.f, 0.f, 1.f};
-    for (uint32_t c = 0; c < channels; ++c) {
-      const std::byte *p = bytes.data() + i * texel_size + c * channel_size;
-      uint32_t bits = 0;
-      std::memcpy(&bits, p, channel_size);
-      if (is_signed && channel_size < 4 && (bits >> (8 * channel_size - 1)) != 0)
-        bits |= ~0u << (8 * channel_size);  // sign-extended
-      t[c] = is_signed ? float(int32_t(bits)) : float(bits);
-    }
-    texels[i] = t;
-  }
-  return texels;
-}
-
-constexpr const char *kTexelNames[] = {"float", "int", "uint"};
-template <typename T>
-constexpr size_t texel_index() {
-  return std::is_same_v<T, float> ? 0 : std::is_same_v<T, int> ? 1 : 2;
 }
 
 /// Random bytes for `count` texels; half and float channels get finite
@@ -388,9 +374,7 @@ TEST_F(Conformance, TextureSamplingInEveryStorageFilterAndAddressMode) {
     std::vector<std::byte> bytes = random_texels(rng, storage, w * h, !std::is_same_v<T, float>);
     BindlessArray heap = device().create_bindless_array(8);
     std::vector<HostMips> host;
-    std::vector<Texel> texels = std::is_same_v<T, float>
-                                    ? decode(storage, bytes, w * h)
-                                    : decode_integers(storage, bytes, w * h, std::is_same_v<T, int>);
+    std::vector<Texel> texels = decode(storage, bytes, w * h, texel_index<T>());
     for (uint32_t filter = 0; filter < 2; ++filter)
       for (uint32_t a = 0; a < 4; ++a) {
         Sampler sampler{filter ? Sampler::Filter::LINEAR : Sampler::Filter::POINT, kAddresses[a]};
@@ -446,9 +430,7 @@ TEST_F(Conformance, VolumeSamplingIsTrilinear) {
   auto check = [&]<typename T>(PixelStorage storage) {
     Volume<T> volume = device().create_volume<T>(storage, w, h, d);
     std::vector<std::byte> bytes = random_texels(rng, storage, w * h * d, !std::is_same_v<T, float>);
-    std::vector<Texel> texels =
-        std::is_same_v<T, float> ? decode(storage, bytes, w * h * d)
-                                 : decode_integers(storage, bytes, w * h * d, std::is_same_v<T, int>);
+    std::vector<Texel> texels = decode(storage, bytes, w * h * d, texel_index<T>());
     BindlessArray heap = device().create_bindless_array(8);
     std::vector<HostMips> host;
     for (uint32_t filter = 0; filter < 2; ++filter)
@@ -583,7 +565,7 @@ TEST_F(Conformance, MipLevelsAndSrgbDecoding) {
   // And a uint image (INT2), whose levels are made from its texels as floats.
   Image<uint> integer_image = device().create_image<uint>(PixelStorage::INT2, w, h);
   std::vector<std::byte> integer_bytes = random_texels(rng, PixelStorage::INT2, w * h, true);
-  std::vector<Texel> integers = decode_integers(PixelStorage::INT2, integer_bytes, w * h, false);
+  std::vector<Texel> integers = decode(PixelStorage::INT2, integer_bytes, w * h, texel_index<uint>());
   struct Case {
     Sampler sampler;
     TextureOptions options;

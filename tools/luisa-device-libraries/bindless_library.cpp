@@ -26,36 +26,34 @@ namespace luisa::compute::backend {
 
 namespace {
 
-/// The words of slot `slot`'s record, or zeros for a slot past the end.
-struct SlotRecord {
-  UInt kind, offset, a, b, c, sampler, levels;
-  SlotRecord(const BufferVar<uint> &heap, Expr<uint> slot)
-      : kind{0u}, offset{0u}, a{0u}, b{0u}, c{0u}, sampler{0u}, levels{0u} {
+/// The first four words of slot `slot`'s record, all a buffer slot has
+/// (kind, offset or address low word, size in bytes, address high word),
+/// or zeros for a slot past the end.
+struct BufferRecord {
+  UInt kind, offset, a, b;
+  BufferRecord(const BufferVar<uint> &heap, Expr<uint> slot)
+      : kind{0u}, offset{0u}, a{0u}, b{0u} {
     $if (slot < heap.read(0u)) {
       UInt base = kBindlessHeaderWords + kBindlessSlotWords * slot;
       kind = heap.read(base);
       offset = heap.read(base + 1u);
       a = heap.read(base + 2u);
       b = heap.read(base + 3u);
-      c = heap.read(base + 4u);
-      sampler = heap.read(base + 5u);
-      levels = heap.read(base + 6u);
     };
   }
 };
 
-/// The first four words of slot `slot`'s record (all a buffer slot has),
-/// or zeros for a slot past the end: buffer reads need no more.
-struct BufferRecord {
-  UInt kind, offset, size, high;
-  BufferRecord(const BufferVar<uint> &heap, Expr<uint> slot)
-      : kind{0u}, offset{0u}, size{0u}, high{0u} {
+/// The whole record: a texture's (width a, height b, depth c, sampler,
+/// levels), or zeros for a slot past the end.
+struct SlotRecord : BufferRecord {
+  UInt c, sampler, levels;
+  SlotRecord(const BufferVar<uint> &heap, Expr<uint> slot)
+      : BufferRecord{heap, slot}, c{0u}, sampler{0u}, levels{0u} {
     $if (slot < heap.read(0u)) {
       UInt base = kBindlessHeaderWords + kBindlessSlotWords * slot;
-      kind = heap.read(base);
-      offset = heap.read(base + 1u);
-      size = heap.read(base + 2u);
-      high = heap.read(base + 3u);
+      c = heap.read(base + 4u);
+      sampler = heap.read(base + 5u);
+      levels = heap.read(base + 6u);
     };
   }
 };
@@ -154,7 +152,7 @@ std::string record_bindless_library() {
   Callable buffer_address = [](BufferVar<uint> heap, UInt slot, UInt index, UInt stride) {
     BufferRecord r{heap, slot};
     UInt address = ~0u;
-    $if (r.kind == 1u & index < r.size / stride) { address = r.offset + index * stride; };
+    $if (r.kind == 1u & index < r.a / stride) { address = r.offset + index * stride; };
     return address;
   };
   // The device address of element `index` of the buffer in `slot`, or 0:
@@ -163,11 +161,11 @@ std::string record_bindless_library() {
   Callable buffer_pointer = [](BufferVar<uint> heap, UInt slot, UInt index, UInt stride) {
     BufferRecord r{heap, slot};
     ULong pointer = ulong{0};
-    $if (r.kind == 4u & index < r.size / stride) {
-      pointer = (cast<ulong>(r.high) << ulong{32} | cast<ulong>(r.offset)) +
+    $if (r.kind == 4u & index < r.a / stride) {
+      pointer = (cast<ulong>(r.b) << ulong{32} | cast<ulong>(r.offset)) +
                 cast<ulong>(index * stride);
     }
-    $elif (r.kind == 1u & index < r.size / stride) {
+    $elif (r.kind == 1u & index < r.a / stride) {
       pointer = (cast<ulong>(heap.read(3u)) << ulong{32} | cast<ulong>(heap.read(2u))) +
                 cast<ulong>(r.offset + index * stride);
     };
@@ -175,7 +173,7 @@ std::string record_bindless_library() {
   };
   Callable buffer_size = [](BufferVar<uint> heap, UInt slot, UInt stride) {
     BufferRecord r{heap, slot};
-    return ite(r.kind == 1u | r.kind == 4u, r.size / stride, 0u);
+    return ite(r.kind == 1u | r.kind == 4u, r.a / stride, 0u);
   };
   auto texel_read = [](bool volume) {
     return [volume](BufferVar<uint> heap, UInt slot, Int3 p, Int level) {
