@@ -355,6 +355,49 @@ TEST_F(Conformance, BindlessBuffersSeeWritesEarlierInTheListAtAnyViewOffset) {
     EXPECT_EQ(got_wide[i], float(halves[3 + i])) << i;
 }
 
+// A slot whose buffer or image was destroyed (the array must not outlive
+// what it holds) is an error at the next use, not a read of freed memory;
+// the stream goes on.
+TEST_F(Conformance, BindlessSlotsOfDestroyedResourcesAreErrors) {
+  BindlessArray heap = device().create_bindless_array(2);
+  {
+    Buffer<float> doomed = upload(std::vector<float>{1.f, 2.f});
+    heap.emplace_on_update(1, doomed);
+    stream() << heap.update() << synchronize();
+  }
+  Kernel1D read = [](BindlessVar heap, BufferVar<float> out) {
+    out.write(0u, heap.buffer<float>(1u).read(0u));
+  };
+  auto shader = device().compile(read);
+  Buffer<float> out = zeros<float>(1);
+  try {
+    stream() << shader(heap, out).dispatch(1) << synchronize();
+    ADD_FAILURE() << "a slot of a destroyed buffer was read";
+  } catch (const RuntimeError &e) {
+    EXPECT_THAT(e.what(), HasSubstr("destroyed"));
+  }
+  heap.remove_on_update(1);
+  stream() << heap.update() << shader(heap, out).dispatch(1) << synchronize();
+  EXPECT_EQ(download(out)[0], 0.f);
+
+  // The same for an image.
+  {
+    Image<float> doomed = device().create_image<float>(PixelStorage::FLOAT4, 2, 2);
+    heap.emplace_on_update(0, doomed);
+    stream() << heap.update() << synchronize();
+  }
+  Kernel1D sample = [](BindlessVar heap, BufferVar<float> out) {
+    out.write(0u, heap.tex2d(0u).sample(make_float2(0.5f)).x);
+  };
+  auto sampler = device().compile(sample);
+  try {
+    stream() << sampler(heap, out).dispatch(1) << synchronize();
+    ADD_FAILURE() << "a slot of a destroyed image was read";
+  } catch (const RuntimeError &e) {
+    EXPECT_THAT(e.what(), HasSubstr("destroyed"));
+  }
+}
+
 TEST_F(Conformance, TextureSamplingInEveryStorageFilterAndAddressMode) {
   std::mt19937 rng{21};
   constexpr uint32_t w = 5, h = 3;
