@@ -1,13 +1,14 @@
 //===- VulkanRuntimeTest.cpp - the Vulkan backend -------------------------===//
 //
-// Device selection (LUISA_VULKAN_DEVICE, vulkan.device), the block
-// allocator, copies through staging buffers (overlapping ones, host memory
-// a list both downloads to and uploads from), images of several storages,
-// kernels with values, buffers and images, the argument checks, the
-// whole-blocks rule for kernels with barriers, capability refusal, streams,
-// events and callbacks, barriers only between layers, and the pipeline
-// cache kept in the ShaderCache. Skipped, loudly, when the machine has no
-// Vulkan device.
+// What only the Vulkan backend does: device selection
+// (LUISA_VULKAN_DEVICE, vulkan.device), the block allocator, host memory a
+// list both downloads to and uploads from, integer and unorm views of one
+// storage, value arguments in the argument buffer, the whole-blocks rule
+// for kernels with barriers, capability refusal, SPIR-V limits, events,
+// barriers only between layers, the pipeline cache kept in the ShaderCache
+// and dispatches in pieces. Copies, kernels and argument checks are in
+// BackendSuiteTest.cpp. Skipped, loudly, when the machine has no Vulkan
+// device.
 //
 //===----------------------------------------------------------------------===//
 
@@ -208,49 +209,6 @@ TEST(Vulkan, KernelsNeedingWhatTheDeviceLacksAreRefused) {
   }
 }
 
-TEST(Vulkan, CopiesRoundTrip) {
-  REQUIRE_VULKAN();
-  Stream stream = DEVICE.create_stream();
-  std::vector<int> a(1000), b(1000, -1);
-  std::iota(a.begin(), a.end(), 0);
-  Buffer<int> x = DEVICE.create_buffer<int>(1000);
-  Buffer<int> y = DEVICE.create_buffer<int>(1000);
-  stream << y.copy_to(b.data()) << synchronize();
-  for (int v : b)
-    ASSERT_EQ(v, 0);
-  std::vector<int> order;
-  stream << x.copy_from(a.data()) << [&] { order.push_back(1); }
-         << y.view(0, 500).copy_from(x.view(500, 500))
-         << y.view(500, 500).copy_from(x.view(0, 500)) << y.copy_to(b.data())
-         << [&] { order.push_back(2); } << synchronize();
-  EXPECT_EQ(order, (std::vector<int>{1, 2}));
-  for (int i = 0; i < 1000; ++i)
-    ASSERT_EQ(b[i], (i + 500) % 1000) << i;
-  std::vector<int> part(10, 77), back(30, 0);
-  stream << x.view(100, 10).copy_from(part.data()) << x.view(95, 30).copy_to(back.data())
-         << synchronize();
-  for (int i = 0; i < 30; ++i)
-    ASSERT_EQ(back[i], i >= 5 && i < 15 ? 77 : 95 + i) << i;
-  // Overlapping copies within one buffer behave as memmove, both ways.
-  stream << x.copy_from(a.data()) << x.view(10, 100).copy_from(x.view(0, 100))
-         << x.copy_to(b.data()) << synchronize();
-  for (int i = 0; i < 1000; ++i)
-    ASSERT_EQ(b[i], i < 10 || i >= 110 ? i : i - 10) << i;
-  stream << x.copy_from(a.data()) << x.view(0, 100).copy_from(x.view(10, 100))
-         << x.copy_to(b.data()) << synchronize();
-  for (int i = 0; i < 1000; ++i)
-    ASSERT_EQ(b[i], i >= 100 ? i : i + 10) << i;
-  // Odd sizes and offsets (not whole words).
-  Buffer<uint8_t> bytes = DEVICE.create_buffer<uint8_t>(13);
-  std::vector<uint8_t> in{1, 2, 3, 4, 5, 6, 7}, out(13, 9);
-  stream << bytes.view(3, 7).copy_from(in.data()) << bytes.copy_to(out.data()) << synchronize();
-  EXPECT_EQ(out, (std::vector<uint8_t>{0, 0, 0, 1, 2, 3, 4, 5, 6, 7, 0, 0, 0}));
-  CommandList list;
-  list << x.copy_from(b.data()) << x.copy_to(a.data());
-  stream << list.commit() << synchronize();
-  EXPECT_EQ(a, b);
-}
-
 TEST(Vulkan, HostMemoryIsReadWhenTheCommandRuns) {
   REQUIRE_VULKAN();
   // One list downloads into host memory and then uploads from it: the
@@ -334,87 +292,6 @@ TEST(Vulkan, MemoryIsSubAllocatedFromBlocks) {
   EXPECT_EQ(statistic(DEVICE, "vulkan.memory_blocks"), blocks);
 }
 
-TEST(Vulkan, CallbacksRunBeforeLaterCommands) {
-  REQUIRE_VULKAN();
-  Stream stream = DEVICE.create_stream();
-  Buffer<int> x = DEVICE.create_buffer<int>(4);
-  std::vector<int> host{1, 2, 3, 4}, got(4);
-  stream << x.copy_to(got.data()) << [&] { host = {5, 6, 7, 8}; } << x.copy_from(host.data())
-         << x.copy_to(got.data()) << synchronize();
-  EXPECT_EQ(got, (std::vector<int>{5, 6, 7, 8}));
-  stream << x.copy_to(got.data()) << [] { throw RuntimeError("callback failed on purpose"); };
-  expect_error([&] { stream << synchronize(); }, {"callback failed on purpose"});
-  stream << x.copy_from(host.data()) << synchronize();
-}
-
-TEST(Vulkan, TexturesRoundTrip) {
-  REQUIRE_VULKAN();
-  Stream stream = DEVICE.create_stream();
-  Image<float> image = DEVICE.create_image<float>(PixelStorage::BYTE4, 7, 5);
-  std::vector<uint8_t> texels(7 * 5 * 4), back(7 * 5 * 4, 1);
-  std::iota(texels.begin(), texels.end(), 0);
-  Volume<uint> volume = DEVICE.create_volume<uint>(PixelStorage::SHORT2, 3, 4, 5);
-  std::vector<uint16_t> voxels(3 * 4 * 5 * 2), vback(3 * 4 * 5 * 2, 1);
-  std::iota(voxels.begin(), voxels.end(), 1000);
-  // New textures are zeroed.
-  stream << image.copy_to(back.data()) << volume.copy_to(vback.data()) << synchronize();
-  for (uint8_t v : back)
-    ASSERT_EQ(v, 0);
-  for (uint16_t v : vback)
-    ASSERT_EQ(v, 0);
-  stream << image.copy_from(texels.data()) << volume.copy_from(voxels.data())
-         << image.copy_to(back.data()) << volume.copy_to(vback.data()) << synchronize();
-  EXPECT_EQ(back, texels);
-  EXPECT_EQ(vback, voxels);
-  for (PixelStorage storage : {PixelStorage::BYTE1, PixelStorage::SHORT4, PixelStorage::HALF2,
-                               PixelStorage::FLOAT1, PixelStorage::FLOAT4}) {
-    Image<float> t = DEVICE.create_image<float>(storage, 9, 3);
-    size_t bytes = 9 * 3 * pixel_storage_size(storage);
-    std::vector<uint8_t> in(bytes), out(bytes);
-    for (size_t i = 0; i < bytes; ++i)
-      in[i] = uint8_t(i * 7 % 61); // finite halves and floats
-    stream << t.copy_from(in.data()) << t.copy_to(out.data()) << synchronize();
-    EXPECT_EQ(out, in) << int(storage);
-  }
-  Image<int> ints = DEVICE.create_image<int>(PixelStorage::INT2, 4, 4);
-  std::vector<int> iv(32), ib(32);
-  std::iota(iv.begin(), iv.end(), -16);
-  stream << ints.copy_from(iv.data()) << ints.copy_to(ib.data()) << synchronize();
-  EXPECT_EQ(ib, iv);
-  std::vector<uint8_t> wrong(3);
-  expect_error([&] {
-    CommandList list;
-    list << std::make_unique<TextureUploadCommand>(image.handle(), 3, wrong.data());
-    stream << list.commit();
-  }, {"image upload of 3 bytes, the image has 140"});
-}
-
-TEST(Vulkan, KernelWithValueBufferAndImage) {
-  REQUIRE_VULKAN();
-  Kernel2D kernel = [](BufferFloat out, ImageFloat image, Float k, UInt width) {
-    UInt2 p = dispatch_id().xy();
-    Float4 texel = image.read(p);
-    out.write(p.y * width + p.x, texel.x * k + texel.w);
-    image.write(p, make_float4(texel.x * 2.f, 0.f, 0.f, 1.f));
-  };
-  auto shader = DEVICE.compile(kernel);
-  constexpr uint32_t w = 20, h = 13;
-  Stream stream = DEVICE.create_stream();
-  Image<float> image = DEVICE.create_image<float>(PixelStorage::FLOAT4, w, h);
-  Buffer<float> out = DEVICE.create_buffer<float>(w * h + 8);
-  std::vector<luisa::float4> texels(w * h), back(w * h);
-  for (uint32_t i = 0; i < w * h; ++i)
-    texels[i] = luisa::float4{float(i), 0.f, 0.f, 0.5f};
-  std::vector<float> got(w * h);
-  stream << image.copy_from(texels.data()) << shader(out.view(8, w * h), image, 3.f, w).dispatch(w, h)
-         << out.view(8, w * h).copy_to(got.data()) << image.copy_to(back.data()) << synchronize();
-  for (uint32_t i = 0; i < w * h; ++i) {
-    ASSERT_EQ(got[i], float(i) * 3.f + 0.5f) << i;
-    ASSERT_EQ(back[i][0], float(i) * 2.f) << i;
-    ASSERT_EQ(back[i][3], 1.f) << i;
-  }
-}
-
 TEST(Vulkan, IntegerAndUnormImages) {
   REQUIRE_VULKAN();
   // BYTE storage read as float (unorm) and as uint (the _UINT view).
@@ -433,103 +310,6 @@ TEST(Vulkan, IntegerAndUnormImages) {
          << synchronize();
   for (int i = 0; i < 16; ++i)
     EXPECT_EQ(got[i], host[i] + 1) << i;
-}
-
-TEST(Vulkan, ArgumentsAreChecked) {
-  REQUIRE_VULKAN();
-  Kernel1D kernel = [](BufferFloat a, BufferFloat b) {
-    b.write(dispatch_id().x, a.read(dispatch_id().x));
-  };
-  auto shader = DEVICE.compile(kernel);
-  Stream stream = DEVICE.create_stream();
-  Buffer<float> b = DEVICE.create_buffer<float>(8);
-  BufferView<float> dangling;
-  {
-    Buffer<float> a = DEVICE.create_buffer<float>(8);
-    dangling = a.view();
-  }
-  expect_error([&] { stream << shader(dangling, b).dispatch(8); },
-               {"kernel @" + shader.name() + " (defined at ", "VulkanRuntimeTest.cpp:",
-                "argument #0 is a buffer that was destroyed"});
-  BufferView<float> forged{b.handle(), 4, 100, 100};
-  expect_error([&] { stream << shader(b, forged).dispatch(8); },
-               {"argument #1 views bytes [16, 416) of a buffer of 32"});
-  std::vector<float> host(100);
-  expect_error([&] { stream << forged.copy_from(host.data()); },
-               {"buffer upload of bytes [16, 416) exceeds the buffer's 32 bytes"});
-  expect_error([&] { stream << shader(b, b).dispatch(0); }, {"dispatch size (0, 1, 1) has no threads"});
-  auto captured = std::make_unique<Buffer<int>>(DEVICE.create_buffer<int>(4));
-  Kernel1D k = [&] { (*captured)->write(dispatch_id().x, 7); };
-  auto capturing = DEVICE.compile(k);
-  captured.reset();
-  expect_error([&] { stream << capturing().dispatch(4) << synchronize(); },
-               {"argument #0 (a captured resource) is a buffer that was destroyed"});
-  // Nothing of a rejected list ran; the stream is fine.
-  stream << synchronize();
-}
-
-TEST(Vulkan, LayoutMismatchesAreRejected) {
-  REQUIRE_VULKAN();
-  Kernel1D kernel = [](BufferVar<float3> a, Float k) {
-    a.write(dispatch_id().x, a.read(dispatch_id().x) * k);
-  };
-  ShaderModule module = kernel.shader_module();
-  DeviceInterface *device = DEVICE.impl();
-  auto shader = device->create_shader(module, {});
-  auto buffer = device->create_buffer(12, 4);
-  auto texture = device->create_texture(PixelStorage::FLOAT4, 2, 4, 4, 1);
-  auto stream = device->create_stream({});
-  auto dispatch = [&](size_t offset, size_t stride, size_t uniform_size, bool as_texture = false) {
-    auto command = std::make_unique<ShaderDispatchCommand>(shader.handle, module.kernel_symbol);
-    if (as_texture)
-      command->encode_texture(texture.handle);
-    else
-      command->encode_buffer(buffer.handle, offset, 48 - offset, stride);
-    double k = 2.0;
-    command->encode_uniform(&k, uniform_size, 4);
-    command->set_dispatch_size({2, 1, 1});
-    CommandList list;
-    list << std::move(command);
-    device->dispatch(stream.handle, std::move(list));
-  };
-  expect_error([&] { dispatch(0, 12, 4); },
-               {"argument #0 has elements of 12 bytes, the kernel's have 16"});
-  expect_error([&] { dispatch(0, 16, 8); }, {"argument #1 has 8 bytes, the kernel expects 4"});
-  expect_error([&] { dispatch(8, 16, 4); },
-               {"argument #0 views bytes [8, 48), not whole elements of 16 bytes"});
-  expect_error([&] { dispatch(0, 16, 4, true); }, {"argument #0 must be a buffer"});
-  device->synchronize_stream(stream.handle);
-  device->destroy_stream(stream.handle);
-  device->destroy_texture(texture.handle);
-  device->destroy_buffer(buffer.handle);
-  device->destroy_shader(shader.handle);
-}
-
-TEST(Vulkan, ImagesCheckTheirKind) {
-  REQUIRE_VULKAN();
-  Kernel2D kernel = [](ImageFloat image) { image.write(dispatch_id().xy(), make_float4(1.f)); };
-  ShaderModule module = kernel.shader_module();
-  DeviceInterface *device = DEVICE.impl();
-  auto shader = device->create_shader(module, {});
-  auto ints = device->create_texture(PixelStorage::INT4, 2, 4, 4, 1);
-  auto volume = device->create_texture(PixelStorage::FLOAT4, 3, 4, 4, 4);
-  auto stream = device->create_stream({});
-  auto dispatch = [&](uint64_t texture) {
-    auto command = std::make_unique<ShaderDispatchCommand>(shader.handle, module.kernel_symbol);
-    command->encode_texture(texture);
-    command->set_dispatch_size({4, 4, 1});
-    CommandList list;
-    list << std::move(command);
-    device->dispatch(stream.handle, std::move(list));
-  };
-  expect_error([&] { dispatch(ints.handle); },
-               {"argument #0 has a pixel storage the kernel's texel type cannot use"});
-  expect_error([&] { dispatch(volume.handle); }, {"argument #0 must be an image"});
-  device->destroy_texture(ints.handle);
-  expect_error([&] { dispatch(ints.handle); }, {"argument #0 is an image that was destroyed"});
-  device->destroy_stream(stream.handle);
-  device->destroy_texture(volume.handle);
-  device->destroy_shader(shader.handle);
 }
 
 TEST(Vulkan, BarrierKernelsNeedWholeBlocks) {
@@ -552,19 +332,6 @@ TEST(Vulkan, BarrierKernelsNeedWholeBlocks) {
   stream << shader(out).dispatch(512) << out.copy_to(got.data()) << synchronize();
   for (uint i = 0; i < 512; ++i)
     ASSERT_EQ(got[i], 255u - i % 256u) << i;
-}
-
-TEST(Vulkan, PartialBlocksWithoutBarriers) {
-  REQUIRE_VULKAN();
-  Kernel1D kernel = [](BufferUInt out) { out.write(dispatch_id().x, dispatch_id().x + 1u); };
-  auto shader = DEVICE.compile(kernel);
-  Stream stream = DEVICE.create_stream();
-  Buffer<uint> out = DEVICE.create_buffer<uint>(301);
-  std::vector<uint> got(301);
-  stream << shader(out.view(0, 300)).dispatch(300) << out.copy_to(got.data()) << synchronize();
-  for (uint i = 0; i < 300; ++i)
-    ASSERT_EQ(got[i], i + 1u) << i;
-  EXPECT_EQ(got[300], 0u);
 }
 
 TEST(Vulkan, ValueArguments) {
@@ -590,16 +357,8 @@ TEST(Vulkan, ValueArguments) {
   }
 }
 
-TEST(Vulkan, InvalidShaderModulesAreErrors) {
+TEST(Vulkan, SpirvLimitsAreCheckedBeforeTheDriver) {
   REQUIRE_VULKAN();
-  ShaderModule garbage{"kernel_0", 1, "this is not a kernel", {}};
-  expect_error([&] { (void)DEVICE.impl()->create_shader(garbage, {}); },
-               {"kernel @kernel_0", "the kernel's IR is invalid"});
-  Kernel1D kernel = [](BufferFloat b) { b.write(0u, 1.f); };
-  ShaderModule wrong = kernel.shader_module();
-  wrong.kernel_symbol = "missing";
-  expect_error([&] { (void)DEVICE.impl()->create_shader(wrong, {}); },
-               {"kernel @missing", "no such kernel"});
   // SPIR-V the driver is handed directly: limits are checked first.
   vulkan::VulkanKernelInfo info;
   info.name = "main";

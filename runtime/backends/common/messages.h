@@ -82,14 +82,21 @@ void check_buffer_view(const ShaderDispatchCommand::Argument &arg, const size_t 
                std::to_string(*buffer_bytes));
 }
 
+/// A view must start and end at element boundaries (kernels index and
+/// align by element on every backend).
+template <typename Fail>
+void check_whole_elements(const ShaderDispatchCommand::Argument &arg, const Fail &fail) {
+  if (arg.stride == 0 || arg.offset % arg.stride || arg.size % arg.stride)
+    throw fail("views bytes " + range_text(arg.offset, arg.size) + ", not whole elements of " +
+               std::to_string(arg.stride) + " bytes");
+}
+
 /// A view as (first element, element count), for backends whose kernels
 /// take element indices (OpenCL, Vulkan): whole elements, below 2^32.
 template <typename Fail>
 std::pair<size_t, size_t> element_view(const ShaderDispatchCommand::Argument &arg,
                                        const char *api, const Fail &fail) {
-  if (arg.stride == 0 || arg.offset % arg.stride || arg.size % arg.stride)
-    throw fail("views bytes " + range_text(arg.offset, arg.size) + ", not whole elements of " +
-               std::to_string(arg.stride) + " bytes");
+  check_whole_elements(arg, fail);
   size_t first = arg.offset / arg.stride, count = arg.size / arg.stride;
   if (first + count > UINT32_MAX)
     throw fail("views elements " + range_text(first, count) + ", beyond the 2^32 elements " +

@@ -494,10 +494,11 @@ CpuDevice::prepare_dispatch(ShaderDispatchCommand &command) {
       if (arg.tag != ShaderDispatchCommand::Argument::Tag::BUFFER)
         throw fail(i, "must be a buffer");
       std::shared_ptr<CpuBuffer> b = _buffers.find(arg.handle);
+      auto failure = [&](const std::string &m) { return fail(i, m); };
       backend::check_buffer_view(arg, b ? &b->size_bytes : nullptr, expected.elementStride,
-                                 [&](const std::string &m) { return fail(i, m); });
-      abi::BufferDescriptor descriptor{b->data + arg.offset,
-                                       arg.stride ? arg.size / arg.stride : 0};
+                                 failure);
+      backend::check_whole_elements(arg, failure);
+      abi::BufferDescriptor descriptor{b->data + arg.offset, arg.size / arg.stride};
       std::memcpy(slot, &descriptor, sizeof(descriptor));
       keep_alive.push_back(std::move(b));
       break;
