@@ -1,8 +1,8 @@
 //===- messages.h - what the backends' errors say -----------------*- C++ -*-===//
 //
 // Small pieces every backend's validation shares, so that their messages
-// read the same: byte ranges, dispatch sizes, and whether a texture's
-// storage suits a kernel's texel kind.
+// read the same: resource requests, byte ranges, dispatch sizes, and
+// whether a texture's storage suits a kernel's texel kind.
 //
 //===----------------------------------------------------------------------===//
 
@@ -21,6 +21,25 @@
 #include <utility>
 
 namespace luisa::compute::backend {
+
+/// The bytes of a buffer of `count` elements of `stride` bytes, or a
+/// RuntimeError when that overflows.
+[[nodiscard]] inline size_t buffer_bytes(size_t stride, size_t count) {
+  if (stride != 0 && count > SIZE_MAX / stride)
+    throw RuntimeError("a buffer of " + std::to_string(count) + " elements of " +
+                       std::to_string(stride) + " bytes is too large");
+  return stride * count;
+}
+
+/// A RuntimeError unless (width, height, depth) is a non-empty image
+/// (dimension 2, depth 1) or volume (dimension 3).
+inline void check_texture_request(uint32_t dimension, uint32_t width, uint32_t height,
+                                  uint32_t depth) {
+  if (width == 0 || height == 0 || depth == 0 || (dimension != 2 && dimension != 3) ||
+      (dimension == 2 && depth != 1))
+    throw RuntimeError("cannot create an image or volume of size " + std::to_string(width) +
+                       " x " + std::to_string(height) + " x " + std::to_string(depth));
+}
 
 /// "[offset, offset + size)".
 [[nodiscard]] inline std::string range_text(size_t offset, size_t size) {

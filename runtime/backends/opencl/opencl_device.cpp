@@ -597,12 +597,8 @@ cl_mem OclDevice::allocate(size_t bytes, const char *what) {
 
 BufferCreationInfo OclDevice::create_buffer(size_t element_stride,
                                             size_t element_count) {
-  if (element_stride != 0 && element_count > SIZE_MAX / element_stride)
-    throw RuntimeError("a buffer of " + std::to_string(element_count) +
-                       " elements of " + std::to_string(element_stride) +
-                       " bytes is too large");
   auto buffer = std::make_shared<OclBuffer>();
-  buffer->size_bytes = element_stride * element_count;
+  buffer->size_bytes = backend::buffer_bytes(element_stride, element_count);
   buffer->element_stride = element_stride;
   buffer->memory = allocate(buffer->size_bytes, "a buffer");
   uint64_t handle = next_handle();
@@ -621,10 +617,7 @@ ResourceCreationInfo OclDevice::create_texture(PixelStorage storage,
                                                uint32_t dimension,
                                                uint32_t width, uint32_t height,
                                                uint32_t depth) {
-  if (width == 0 || height == 0 || depth == 0)
-    throw RuntimeError("cannot create an image or volume of size " +
-                       std::to_string(width) + " x " + std::to_string(height) +
-                       " x " + std::to_string(depth));
+  backend::check_texture_request(dimension, width, height, depth);
   auto texture = std::make_shared<OclTexture>();
   texture->storage = storage;
   texture->dimension = dimension;

@@ -1308,10 +1308,7 @@ std::vector<std::pair<std::string, uint64_t>> VulkanDevice::statistics() const {
 }
 
 BufferCreationInfo VulkanDevice::create_buffer(size_t element_stride, size_t element_count) {
-  if (element_stride != 0 && element_count > SIZE_MAX / element_stride)
-    throw RuntimeError("a buffer of " + std::to_string(element_count) + " elements of " +
-                       std::to_string(element_stride) + " bytes is too large");
-  size_t bytes = element_stride * element_count;
+  size_t bytes = backend::buffer_bytes(element_stride, element_count);
   auto buffer = create_vulkan_buffer(_core, bytes,
                                      VK_BUFFER_USAGE_STORAGE_BUFFER_BIT |
                                          VK_BUFFER_USAGE_TRANSFER_SRC_BIT |
@@ -1341,10 +1338,7 @@ ResourceCreationInfo VulkanDevice::create_texture(PixelStorage storage, uint32_t
                                                   uint32_t width, uint32_t height,
                                                   uint32_t depth) {
   const char *what = dimension == 2 ? "an image" : "a volume";
-  if (width == 0 || height == 0 || depth == 0 || (dimension != 2 && dimension != 3) ||
-      (dimension == 2 && depth != 1))
-    throw RuntimeError("cannot create an image or volume of size " + std::to_string(width) +
-                       " x " + std::to_string(height) + " x " + std::to_string(depth));
+  backend::check_texture_request(dimension, width, height, depth);
   const VkPhysicalDeviceLimits &limits = _core->properties.limits;
   uint32_t limit = dimension == 2 ? limits.maxImageDimension2D : limits.maxImageDimension3D;
   if (width > limit || height > limit || depth > (dimension == 2 ? 1 : limit))
