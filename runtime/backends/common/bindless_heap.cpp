@@ -54,11 +54,30 @@ ResourceCreationInfo BindlessHeaps::create(size_t size) {
   return {handle, nullptr};
 }
 
+void BindlessHeaps::reference(const BindlessModification &m, bool add) {
+  if (m.kind == BindlessModification::Kind::REMOVE)
+    return;
+  auto count = [&](uint64_t handle) {
+    if (add) {
+      ++_references[handle];
+      _writes.try_emplace(handle, 0);
+    } else if (auto it = _references.find(handle); it != _references.end() && --it->second == 0) {
+      _references.erase(it);
+      _writes.erase(handle);
+    }
+  };
+  count(m.handle);
+  for (uint64_t level : m.levels)
+    count(level);
+}
+
 void BindlessHeaps::destroy(uint64_t handle) noexcept {
   std::lock_guard lock{_mutex};
   auto it = _arrays.find(handle);
   if (it == _arrays.end())
     return;
+  for (const Slot &slot : it->second.slots)
+    reference(slot.resource, false);
   if (it->second.heap != invalid_resource_handle)
     _device.destroy_buffer(it->second.heap);
   _arrays.erase(it);
@@ -71,7 +90,9 @@ void BindlessHeaps::apply(Array &array, const BindlessArrayUpdateCommand &comman
       throw RuntimeError("bindless array update: slot " + std::to_string(m.slot) +
                          " is out of range (the array has " + std::to_string(array.slots.size()) +
                          " slots)");
+    reference(array.slots[m.slot].resource, false);
     array.slots[m.slot] = Slot{m};
+    reference(m, true);
   }
   // The layout: slot records, then every resource at a 16-byte boundary.
   size_t bytes = 4 * (kBindlessHeaderWords + kBindlessSlotWords * array.slots.size() +
@@ -170,9 +191,9 @@ void BindlessHeaps::prepare_use(Array &array, CommandList &out) {
     if (r.kind == Kind::REMOVE || by_address(r))
       continue;
     // The writes to every texture the slot copies (its levels too).
-    uint64_t version = _writes[r.handle] + 1;
+    uint64_t version = _writes.at(r.handle) + 1;
     for (uint64_t level : r.levels)
-      version += _writes[level];
+      version += _writes.at(level);
     if (slot.copied == version)
       continue;
     if (r.kind == Kind::BUFFER) {
@@ -270,7 +291,8 @@ void BindlessHeaps::rewrite(CommandList &list) {
     for (const ResourceAccess &access : accesses)
       if (access.write && (access.space == ResourceAccess::Space::BUFFER ||
                            access.space == ResourceAccess::Space::TEXTURE))
-        ++_writes[access.handle];
+        if (auto it = _writes.find(access.handle); it != _writes.end())
+          ++it->second;
     out << std::move(command);
   }
   for (auto &callback : list.callbacks())

@@ -117,8 +117,12 @@ private:
   std::mutex _mutex;
   std::unordered_map<uint64_t, Array> _arrays;
   std::atomic<size_t> _count{0};
-  /// Writes seen per buffer or texture handle.
+  /// Writes seen per buffer or texture in some array's slots (levels
+  /// included), and how many slots hold it: only those are counted, and a
+  /// resource no slot holds is forgotten.
   std::unordered_map<uint64_t, uint64_t> _writes;
+  std::unordered_map<uint64_t, size_t> _references;
+  void reference(const BindlessModification &m, bool add);
   /// The kernels that pack textures (2D, 3D; float, int, uint texels) and
   /// generate mip levels, compiled on first use.
   struct Kernel {
