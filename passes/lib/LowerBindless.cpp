@@ -168,6 +168,64 @@ LogicalResult luisa::ir::lowerBindless(ModuleOp module, ModuleOp library,
     if (isBindlessOp(op))
       ops.push_back(op);
   });
+  // A slot's buffer is looked up once, where the slot value is defined
+  // (the lookup reads only the heap's table, so it is safe wherever it
+  // runs), not at every element read: its start (a heap offset or a device
+  // address) per (heap, slot), its element count per stride too. The heap
+  // is a function parameter: it is defined wherever the slot is.
+  llvm::DenseMap<std::pair<Value, Value>, Value> starts;
+  llvm::DenseMap<std::tuple<Value, Value, uint64_t>, Value> counts;
+  // A constant slot (the DSL makes one per use, often inside the loop) is
+  // one constant at the function's entry.
+  llvm::DenseMap<std::pair<Operation *, Attribute>, Value> entryConstants;
+  auto canonical = [&](Value slot) -> Value {
+    auto constant = slot.getDefiningOp<arith::ConstantOp>();
+    if (!constant)
+      return slot;
+    auto function = constant->getParentOfType<FunctionOpInterface>();
+    Value &value = entryConstants[{function, constant.getValue()}];
+    if (!value) {
+      OpBuilder b = OpBuilder::atBlockBegin(&function.getFunctionBody().front());
+      value = b.clone(*constant)->getResult(0);
+    }
+    return value;
+  };
+  auto atDefinition = [](Value v) {
+    OpBuilder b{v.getContext()};
+    if (Operation *def = v.getDefiningOp())
+      b.setInsertionPointAfter(def);
+    else
+      b.setInsertionPointToStart(v.getParentBlock());
+    return b;
+  };
+  auto start = [&](Value heap, Value slot, Location loc) {
+    slot = canonical(slot);
+    Value &value = starts[{heap, slot}];
+    if (!value) {
+      OpBuilder b = atDefinition(slot);
+      value = linking::callLibrary(
+                  b, loc,
+                  callables[addresses ? "luisa.bindless.buffer_pointer"
+                                      : "luisa.bindless.buffer_address"],
+                  {heap, slot})
+                  .getResult(0);
+    }
+    return value;
+  };
+  auto count = [&](Value heap, Value slot, uint64_t stride, Location loc) {
+    slot = canonical(slot);
+    Value &value = counts[{heap, slot, stride}];
+    if (!value) {
+      OpBuilder b = atDefinition(slot);
+      Value bytes = b.create<arith::ConstantOp>(
+          loc, b.getI32IntegerAttr(int32_t(stride)));
+      value = linking::callLibrary(b, loc,
+                                   callables["luisa.bindless.buffer_size"],
+                                   {heap, slot, bytes})
+                  .getResult(0);
+    }
+    return value;
+  };
   for (Operation *op : ops) {
     OpBuilder b{op};
     Location loc = op->getLoc();
@@ -180,34 +238,36 @@ LogicalResult luisa::ir::lowerBindless(ModuleOp module, ModuleOp library,
     };
     Value result;
     if (auto read = dyn_cast<BindlessBufferReadOp>(op)) {
-      // Zero unless the slot holds a buffer with that element: the
-      // variable starts at zero, the read runs only for a valid address
-      // (a heap offset other than ~0, a device address other than 0).
+      // Zero unless the index is below the slot's element count (0 for
+      // a slot without a buffer): the variable starts at zero, the read
+      // runs only inside the buffer.
       Type type = read.getType();
-      Value stride = i32(int64_t(getTypeLayout(type)->size));
-      Value address = call(addresses ? "luisa.bindless.buffer_pointer"
-                                     : "luisa.bindless.buffer_address",
-                           {read.getBindless(), read.getSlot(),
-                            read.getIndex(), stride});
-      Value invalid =
-          addresses ? b.create<arith::ConstantOp>(loc, b.getI64IntegerAttr(0))
-                          .getResult()
-                    : i32(-1);
+      uint64_t stride = getTypeLayout(type)->size;
+      Value heap = read.getBindless(), slot = read.getSlot();
+      Value base = start(heap, slot, loc);
+      Value elements = count(heap, slot, stride, loc);
       Value var = b.create<VarOp>(loc, type);
-      Value valid = b.create<arith::CmpIOp>(loc, arith::CmpIPredicate::ne,
-                                            address, invalid);
+      Value valid = b.create<arith::CmpIOp>(loc, arith::CmpIPredicate::ult,
+                                            read.getIndex(), elements);
       auto guard = b.create<IfOp>(loc, valid);
       {
         OpBuilder inside(guard.getThenRegion().front().getTerminator());
-        WordReader reader{inside, loc,
-                          addresses ? Value() : read.getBindless()};
+        // Below 2^32: the element lies inside a buffer of 32-bit size.
+        Value offset = inside.create<arith::MulIOp>(
+            loc, read.getIndex(),
+            inside.create<arith::ConstantOp>(
+                loc, inside.getI32IntegerAttr(int32_t(stride))));
+        if (addresses)
+          offset = inside.create<arith::ExtUIOp>(loc, inside.getI64Type(),
+                                                 offset);
+        Value address = inside.create<arith::AddIOp>(loc, base, offset);
+        WordReader reader{inside, loc, addresses ? Value() : heap};
         inside.create<StoreOp>(loc, reader.read(type, address), var);
       }
       result = b.create<LoadOp>(loc, var);
     } else if (auto size = dyn_cast<BindlessBufferSizeOp>(op)) {
-      Value stride = i32(int64_t(getTypeLayout(size.getElementType())->size));
-      result = call("luisa.bindless.buffer_size",
-                    {size.getBindless(), size.getSlot(), stride});
+      result = count(size.getBindless(), size.getSlot(),
+                     getTypeLayout(size.getElementType())->size, loc);
     } else if (auto sample = dyn_cast<BindlessSampleOp>(op)) {
       bool volume =
           cast<VectorType>(sample.getCoord().getType()).getNumElements() == 3;

@@ -148,29 +148,26 @@ Float4 sample(const BufferVar<uint> &heap, const SlotRecord &r, Expr<float3> uvw
 } // namespace
 
 std::string record_bindless_library() {
-  // The byte offset of element `index` of the buffer in `slot`, or ~0u.
-  Callable buffer_address = [](BufferVar<uint> heap, UInt slot, UInt index, UInt stride) {
+  // Where the buffer in `slot` starts (meaningful when buffer_size is not
+  // 0): the byte offset of its copy in the heap; or its device address,
+  // from the record (kind 4) or the heap's own address (header words 2 and
+  // 3) plus the copy's offset. Kernels look a slot up once, not per element.
+  Callable buffer_address = [](BufferVar<uint> heap, UInt slot) {
     BufferRecord r{heap, slot};
-    UInt address = ~0u;
-    $if (r.kind == 1u & index < r.a / stride) { address = r.offset + index * stride; };
-    return address;
+    return ite(r.kind == 1u, r.offset, 0u);
   };
-  // The device address of element `index` of the buffer in `slot`, or 0:
-  // where the record holds it (kind 4), else in the heap's copy, at the
-  // heap's own address (header words 2 and 3).
-  Callable buffer_pointer = [](BufferVar<uint> heap, UInt slot, UInt index, UInt stride) {
+  Callable buffer_pointer = [](BufferVar<uint> heap, UInt slot) {
     BufferRecord r{heap, slot};
     ULong pointer = ulong{0};
-    $if (r.kind == 4u & index < r.a / stride) {
-      pointer = (cast<ulong>(r.b) << ulong{32} | cast<ulong>(r.offset)) +
-                cast<ulong>(index * stride);
-    }
-    $elif (r.kind == 1u & index < r.a / stride) {
+    $if (r.kind == 4u) { pointer = cast<ulong>(r.b) << ulong{32} | cast<ulong>(r.offset); }
+    $elif (r.kind == 1u) {
       pointer = (cast<ulong>(heap.read(3u)) << ulong{32} | cast<ulong>(heap.read(2u))) +
-                cast<ulong>(r.offset + index * stride);
+                cast<ulong>(r.offset);
     };
     return pointer;
   };
+  // The number of whole elements of `stride` bytes in the slot's buffer (0
+  // for a slot without one).
   Callable buffer_size = [](BufferVar<uint> heap, UInt slot, UInt stride) {
     BufferRecord r{heap, slot};
     return ite(r.kind == 1u | r.kind == 4u, r.a / stride, 0u);
@@ -224,8 +221,8 @@ std::string record_bindless_library() {
     return level_size(heap, slot, level, 3u);
   };
   Kernel1D library = [&](BufferVar<uint> heap, BufferVar<float> sink) {
-    UInt a = buffer_address(heap, 0u, 0u, 4u) + buffer_size(heap, 0u, 4u) +
-             cast<uint>(buffer_pointer(heap, 0u, 0u, 4u));
+    UInt a = buffer_address(heap, 0u) + buffer_size(heap, 0u, 4u) +
+             cast<uint>(buffer_pointer(heap, 0u));
     Float4 t = read2d(heap, 0u, make_int2(0), 0) + read3d(heap, 0u, make_int3(0), 0) +
                sample2d(heap, 0u, make_float2(0.f), 0.f) + sample3d(heap, 0u, make_float3(0.f), 0.f);
     Int s = size2d(heap, 0u, 0).x + size3d(heap, 0u, 0).x;

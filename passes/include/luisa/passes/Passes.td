@@ -156,16 +156,19 @@ def LowerBindless : Pass<"luisa-lower-bindless", "::mlir::ModuleOp"> {
   let description = [{
     Every `!luisa.bindless` parameter becomes the library callables' heap
     type (`!luisa.buffer<i32>`: the words of runtime/backends/common/
-    bindless_heap.h); `luisa.bindless_buffer_read` becomes a call of
-    `@luisa.bindless.buffer_address` and, when the address is valid, reads
-    of the heap's words rebuilt into the element type in the memory layout
-    of docs/ir.md (zero otherwise); with `addresses=true`, a call of
-    `@luisa.bindless.buffer_pointer` and `luisa.address_read`s of the words
-    at the device address it gives (for backends that put buffer addresses
-    in the slots instead of copies); `luisa.bindless_buffer_size`,
-    `luisa.bindless_read`, `luisa.bindless_sample` and `luisa.bindless_size`
-    become calls of the library's callables, which are copied into the
-    module. A module without bindless arrays is left alone. Backends pass the
+    bindless_heap.h); the buffer of each (heap, slot) a
+    `luisa.bindless_buffer_read` or `luisa.bindless_buffer_size` uses is
+    looked up once where the slot is defined (constant slots at the
+    function's entry): its element count (`@luisa.bindless.buffer_size`)
+    and start (`@luisa.bindless.buffer_address`, a heap offset); each read
+    then reads, when its index is below the count, the heap's words
+    rebuilt into the element type in the memory layout of docs/ir.md (zero
+    otherwise); with `addresses=true` the start is a device address
+    (`@luisa.bindless.buffer_pointer`) and the words are
+    `luisa.address_read`s (for backends that put buffer addresses in the
+    slots instead of copies); `luisa.bindless_read`,
+    `luisa.bindless_sample` and `luisa.bindless_size` become calls of the
+    library's callables, which are copied into the module. A module without bindless arrays is left alone. Backends pass the
     library recorded from the DSL (tools/luisa-device-libraries) through
     `lowerBindless`.
   }];
