@@ -172,7 +172,8 @@ LogicalResult luisa::ir::lowerBindless(ModuleOp module, ModuleOp library,
   // (the lookup reads only the heap's table, so it is safe wherever it
   // runs), not at every element read: its start (a heap offset or a device
   // address) per (heap, slot), its element count per stride too. The heap
-  // is a function parameter: it is defined wherever the slot is.
+  // is a function parameter, defined wherever the slot is; were it not,
+  // the lookup stays at the read.
   llvm::DenseMap<std::pair<Value, Value>, Value> starts;
   llvm::DenseMap<std::tuple<Value, Value, uint64_t>, Value> counts;
   // A constant slot (the DSL makes one per use, often inside the loop) is
@@ -198,31 +199,46 @@ LogicalResult luisa::ir::lowerBindless(ModuleOp module, ModuleOp library,
       b.setInsertionPointToStart(v.getParentBlock());
     return b;
   };
-  auto start = [&](Value heap, Value slot, Location loc) {
+  auto hoistable = [](Value heap) {
+    auto parameter = dyn_cast<BlockArgument>(heap);
+    return parameter && parameter.getOwner()->isEntryBlock();
+  };
+  auto startAt = [&](OpBuilder &b, Value heap, Value slot, Location loc) {
+    return linking::callLibrary(
+               b, loc,
+               callables[addresses ? "luisa.bindless.buffer_pointer"
+                                   : "luisa.bindless.buffer_address"],
+               {heap, slot})
+        .getResult(0);
+  };
+  auto countAt = [&](OpBuilder &b, Value heap, Value slot, uint64_t stride,
+                     Location loc) {
+    Value bytes =
+        b.create<arith::ConstantOp>(loc, b.getI32IntegerAttr(int32_t(stride)));
+    return linking::callLibrary(b, loc, callables["luisa.bindless.buffer_size"],
+                                {heap, slot, bytes})
+        .getResult(0);
+  };
+  auto start = [&](OpBuilder &here, Value heap, Value slot, Location loc) {
+    if (!hoistable(heap))
+      return startAt(here, heap, slot, loc);
     slot = canonical(slot);
     Value &value = starts[{heap, slot}];
     if (!value) {
       OpBuilder b = atDefinition(slot);
-      value = linking::callLibrary(
-                  b, loc,
-                  callables[addresses ? "luisa.bindless.buffer_pointer"
-                                      : "luisa.bindless.buffer_address"],
-                  {heap, slot})
-                  .getResult(0);
+      value = startAt(b, heap, slot, loc);
     }
     return value;
   };
-  auto count = [&](Value heap, Value slot, uint64_t stride, Location loc) {
+  auto count = [&](OpBuilder &here, Value heap, Value slot, uint64_t stride,
+                   Location loc) {
+    if (!hoistable(heap))
+      return countAt(here, heap, slot, stride, loc);
     slot = canonical(slot);
     Value &value = counts[{heap, slot, stride}];
     if (!value) {
       OpBuilder b = atDefinition(slot);
-      Value bytes = b.create<arith::ConstantOp>(
-          loc, b.getI32IntegerAttr(int32_t(stride)));
-      value = linking::callLibrary(b, loc,
-                                   callables["luisa.bindless.buffer_size"],
-                                   {heap, slot, bytes})
-                  .getResult(0);
+      value = countAt(b, heap, slot, stride, loc);
     }
     return value;
   };
@@ -244,8 +260,8 @@ LogicalResult luisa::ir::lowerBindless(ModuleOp module, ModuleOp library,
       Type type = read.getType();
       uint64_t stride = getTypeLayout(type)->size;
       Value heap = read.getBindless(), slot = read.getSlot();
-      Value base = start(heap, slot, loc);
-      Value elements = count(heap, slot, stride, loc);
+      Value base = start(b, heap, slot, loc);
+      Value elements = count(b, heap, slot, stride, loc);
       Value var = b.create<VarOp>(loc, type);
       Value valid = b.create<arith::CmpIOp>(loc, arith::CmpIPredicate::ult,
                                             read.getIndex(), elements);
@@ -266,7 +282,7 @@ LogicalResult luisa::ir::lowerBindless(ModuleOp module, ModuleOp library,
       }
       result = b.create<LoadOp>(loc, var);
     } else if (auto size = dyn_cast<BindlessBufferSizeOp>(op)) {
-      result = count(size.getBindless(), size.getSlot(),
+      result = count(b, size.getBindless(), size.getSlot(),
                      getTypeLayout(size.getElementType())->size, loc);
     } else if (auto sample = dyn_cast<BindlessSampleOp>(op)) {
       bool volume =
