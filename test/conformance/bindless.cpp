@@ -374,7 +374,8 @@ TEST_F(Conformance, BindlessSlotsOfDestroyedResourcesAreErrors) {
     stream() << shader(heap, out).dispatch(1) << synchronize();
     ADD_FAILURE() << "a slot of a destroyed buffer was read";
   } catch (const RuntimeError &e) {
-    EXPECT_THAT(e.what(), HasSubstr("destroyed"));
+    EXPECT_THAT(e.what(), HasSubstr("argument #0 is a bindless array whose slot 1 holds a "
+                                    "buffer that was destroyed"));
   }
   heap.remove_on_update(1);
   stream() << heap.update() << shader(heap, out).dispatch(1) << synchronize();
@@ -394,8 +395,26 @@ TEST_F(Conformance, BindlessSlotsOfDestroyedResourcesAreErrors) {
     stream() << sampler(heap, out).dispatch(1) << synchronize();
     ADD_FAILURE() << "a slot of a destroyed image was read";
   } catch (const RuntimeError &e) {
-    EXPECT_THAT(e.what(), HasSubstr("destroyed"));
+    EXPECT_THAT(e.what(), HasSubstr("argument #0 is a bindless array whose slot 0 holds a "
+                                    "texture that was destroyed"));
   }
+  // A mip level the application gave, destroyed.
+  Image<float> base = device().create_image<float>(PixelStorage::FLOAT4, 2, 2);
+  {
+    Image<float> level = device().create_image<float>(PixelStorage::FLOAT4, 1, 1);
+    std::vector<ImageView<float>> levels{base.view(), level.view()};
+    heap.emplace_on_update(0, levels, Sampler{});
+    stream() << heap.update() << synchronize();
+  }
+  try {
+    stream() << sampler(heap, out).dispatch(1) << synchronize();
+    ADD_FAILURE() << "a destroyed mip level was read";
+  } catch (const RuntimeError &e) {
+    EXPECT_THAT(e.what(), HasSubstr("slot 0 holds a texture that was destroyed"));
+  }
+  heap.emplace_on_update(0, base);
+  stream() << heap.update() << sampler(heap, out).dispatch(1) << synchronize();
+  EXPECT_EQ(download(out)[0], 0.f);
 }
 
 TEST_F(Conformance, TextureSamplingInEveryStorageFilterAndAddressMode) {

@@ -271,19 +271,29 @@ void BindlessHeaps::rewrite(CommandList &list) {
         if (it == _arrays.end())
           throw RuntimeError("kernel @" + dispatch.kernel_name() + ": argument #" +
                              std::to_string(i) + " is a bindless array that was destroyed");
-        prepare_use(it->second, out);
-        dispatch.bind_storage(i, it->second.heap, it->second.heap_bytes, 4);
+        // Kernels would read freed memory in place, copies would name
+        // the heap's internal commands: a destroyed resource is this
+        // dispatch's error, before anything is added for it.
         for (size_t s = 0; s < it->second.slots.size(); ++s) {
           const BindlessModification &r = it->second.slots[s].resource;
-          if (!by_address(r))
+          if (r.kind == BindlessModification::Kind::REMOVE)
             continue;
-          // Kernels would read freed memory; a copy would fail the same way.
-          if (r.size_bytes != 0 && _address_of(r.handle) == 0)
-            throw RuntimeError("kernel @" + dispatch.kernel_name() + ": argument #" +
-                               std::to_string(i) + " is a bindless array whose slot " +
-                               std::to_string(s) + " holds a buffer that was destroyed");
-          dispatch.add_indirect_read(r.handle, r.offset_bytes, r.size_bytes);
+          bool alive = _alive(r.handle);
+          for (uint64_t level : r.levels)
+            alive = alive && _alive(level);
+          if (!alive)
+            throw RuntimeError(
+                "kernel @" + dispatch.kernel_name() + ": argument #" + std::to_string(i) +
+                " is a bindless array whose slot " + std::to_string(s) + " holds " +
+                (r.kind == BindlessModification::Kind::BUFFER ? "a buffer" : "a texture") +
+                " that was destroyed");
         }
+        prepare_use(it->second, out);
+        dispatch.bind_storage(i, it->second.heap, it->second.heap_bytes, 4);
+        for (const Slot &slot : it->second.slots)
+          if (by_address(slot.resource))
+            dispatch.add_indirect_read(slot.resource.handle, slot.resource.offset_bytes,
+                                       slot.resource.size_bytes);
       }
     }
     accesses.clear();

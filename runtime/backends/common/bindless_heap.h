@@ -65,13 +65,15 @@ inline constexpr uint32_t kBindlessSrgbTableWords = 256;
 
 class BindlessHeaps {
 public:
+  /// Whether a buffer or texture handle names a live resource.
+  using Alive = std::function<bool(uint64_t resource)>;
   /// The device address of a buffer, by handle (0: none).
   using AddressOf = std::function<uint64_t(uint64_t buffer)>;
   /// With `address_of`, buffer slots hold addresses (kernels must be
   /// lowered with addresses=true).
-  BindlessHeaps(DeviceInterface &device, std::function<uint64_t()> next_handle,
+  BindlessHeaps(DeviceInterface &device, std::function<uint64_t()> next_handle, Alive alive,
                 AddressOf address_of = {})
-      : _device{device}, _next_handle{std::move(next_handle)},
+      : _device{device}, _next_handle{std::move(next_handle)}, _alive{std::move(alive)},
         _address_of{std::move(address_of)} {}
   BindlessHeaps(const BindlessHeaps &) = delete;
   BindlessHeaps &operator=(const BindlessHeaps &) = delete;
@@ -113,6 +115,7 @@ private:
 
   DeviceInterface &_device;
   std::function<uint64_t()> _next_handle;
+  Alive _alive;
   AddressOf _address_of;
   std::mutex _mutex;
   std::unordered_map<uint64_t, Array> _arrays;

@@ -206,6 +206,7 @@ private:
   /// Buffer slots hold the buffers' host addresses (kernels read in place).
   std::unique_ptr<backend::BindlessHeaps> _bindless = std::make_unique<backend::BindlessHeaps>(
       *this, [this] { return next_handle(); },
+      [this](uint64_t resource) { return _buffers.find(resource) || _textures.find(resource); },
       [this](uint64_t buffer) -> uint64_t {
         std::shared_ptr<CpuBuffer> b = _buffers.find(buffer);
         return b ? reinterpret_cast<uintptr_t>(b->data) : 0;

@@ -331,7 +331,9 @@ private:
   /// A list without builds or accel arguments, validated and queued.
   void dispatch_now(uint64_t stream, CommandList &&list);
   std::unique_ptr<backend::BindlessHeaps> _bindless =
-      std::make_unique<backend::BindlessHeaps>(*this, [this] { return next_handle(); });
+      std::make_unique<backend::BindlessHeaps>(
+          *this, [this] { return next_handle(); },
+          [this](uint64_t resource) { return _buffers.find(resource) || _textures.find(resource); });
   std::unique_ptr<backend::HostGeometry> _geometry = std::make_unique<backend::HostGeometry>(
       *this, [this](uint64_t stream, CommandList &&list) { dispatch_now(stream, std::move(list)); },
       [this] { return next_handle(); });

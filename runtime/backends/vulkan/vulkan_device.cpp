@@ -1261,7 +1261,9 @@ VulkanDevice::VulkanDevice(std::shared_ptr<Instance> instance, const DeviceEntry
   // Bindless buffer slots hold device addresses where buffers have them.
   if (core.features.buffer_device_address)
     _bindless = std::make_unique<backend::BindlessHeaps>(
-        *this, [this] { return next_handle(); }, [this](uint64_t buffer) -> uint64_t {
+        *this, [this] { return next_handle(); },
+        [this](uint64_t resource) { return alive(resource); },
+        [this](uint64_t buffer) -> uint64_t {
           std::shared_ptr<VulkanBuffer> b = _buffers.find(buffer);
           return b ? b->device_address : 0;
         });

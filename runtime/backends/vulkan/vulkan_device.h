@@ -474,7 +474,8 @@ public:
                                       uint32_t width, uint32_t height,
                                       uint32_t depth) override;
   void destroy_texture(uint64_t handle) noexcept override;
-  /// Bindless arrays are packed heaps (bindless_heap.h).
+  /// Bindless arrays are packed heaps, buffers in place where they have
+  /// device addresses (bindless_heap.h).
   ResourceCreationInfo create_bindless_array(size_t size) override {
     return _bindless->create(size);
   }
@@ -531,8 +532,13 @@ private:
   uint64_t next_handle() noexcept { return _next_handle.fetch_add(1); }
   /// A list without builds or accel arguments, validated and queued.
   void dispatch_now(uint64_t stream, CommandList &&list);
+  /// Whether a buffer or texture handle names a live one (bindless slots).
+  [[nodiscard]] bool alive(uint64_t resource) const {
+    return _buffers.find(resource) || _textures.find(resource);
+  }
   std::unique_ptr<backend::BindlessHeaps> _bindless =
-      std::make_unique<backend::BindlessHeaps>(*this, [this] { return next_handle(); });
+      std::make_unique<backend::BindlessHeaps>(*this, [this] { return next_handle(); },
+                                               [this](uint64_t resource) { return alive(resource); });
   std::unique_ptr<backend::HostGeometry> _geometry = std::make_unique<backend::HostGeometry>(
       *this, [this](uint64_t stream, CommandList &&list) { dispatch_now(stream, std::move(list)); },
       [this] { return next_handle(); });
