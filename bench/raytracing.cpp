@@ -7,7 +7,9 @@
 // host (rtcIntersect1 over the same rays on every core with oneTBB): the
 // physical anchor of the CPU backend, which calls Embree from its kernels.
 // Rates are the best of several timed passes after a warm-up; one run gives
-// every ratio.
+// every ratio. Then 1000 analytic spheres (accel instances of
+// AnalyticShape::SPHERE) under the same primary rays, beside Embree's own
+// spheres (RTC_GEOMETRY_TYPE_SPHERE_POINT, one geometry of 1000 points).
 //
 //   luisa-bench-rays [backends...]     (default: every backend built)
 //
@@ -87,6 +89,60 @@ void displaced_sphere(std::vector<float3> &vertices, std::vector<Triangle> &tria
 double seconds_since(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
+
+/// 1000 spheres, centres in [-1, 1]^3, radii 0.03 to 0.1 (x, y, z, r).
+std::vector<float4> random_spheres() {
+  std::mt19937 rng{3};
+  std::uniform_real_distribution<float> position{-1.f, 1.f}, radius{0.03f, 0.1f};
+  std::vector<float4> spheres;
+  for (int i = 0; i < 1000; ++i)
+    spheres.push_back({position(rng), position(rng), position(rng), radius(rng)});
+  return spheres;
+}
+
+/// Embree's native spheres, the anchor of the analytic-sphere rates.
+struct EmbreeSpheres {
+  RTCDevice device = rtcNewDevice(nullptr);
+  RTCScene scene = rtcNewScene(device);
+
+  explicit EmbreeSpheres(const std::vector<float4> &spheres) {
+    rtcSetSceneFlags(scene, RTC_SCENE_FLAG_ROBUST);
+    RTCGeometry geometry = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_SPHERE_POINT);
+    auto *v = static_cast<float4 *>(rtcSetNewGeometryBuffer(
+        geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT4, sizeof(float4), spheres.size()));
+    std::copy(spheres.begin(), spheres.end(), v);
+    rtcCommitGeometry(geometry);
+    rtcAttachGeometry(scene, geometry);
+    rtcReleaseGeometry(geometry);
+    rtcCommitScene(scene);
+  }
+  ~EmbreeSpheres() {
+    rtcReleaseScene(scene);
+    rtcReleaseDevice(device);
+  }
+
+  void trace(const std::vector<RayRecord> &rays, std::vector<HitRecord> &hits) const {
+    hits.resize(rays.size());
+    tbb::parallel_for(size_t{0}, rays.size(), [&](size_t i) {
+      RTCIntersectContext context;
+      rtcInitIntersectContext(&context);
+      RTCRayHit query{};
+      query.ray.org_x = rays[i].origin.x;
+      query.ray.org_y = rays[i].origin.y;
+      query.ray.org_z = rays[i].origin.z;
+      query.ray.dir_x = rays[i].direction.x;
+      query.ray.dir_y = rays[i].direction.y;
+      query.ray.dir_z = rays[i].direction.z;
+      query.ray.tnear = 0.f;
+      query.ray.tfar = 1e30f;
+      query.ray.mask = 0xff;
+      query.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+      rtcIntersect1(scene, &context, &query);
+      hits[i] = {query.hit.geomID == RTC_INVALID_GEOMETRY_ID ? ~0u : query.hit.primID,
+                 query.ray.tfar};
+    });
+  }
+};
 
 struct EmbreeScene {
   RTCDevice device = rtcNewDevice(nullptr);
@@ -287,6 +343,57 @@ int main(int argc, char **argv) {
       std::printf("  %s %.2f Mrays/s (%.3f of Embree's), %.4f%% of hits as Embree's\n", label, rate,
                   rate / embree_rate, 100.0 * agreement(hits, *reference));
     }
+  }
+
+  // 1000 analytic spheres under the primary rays.
+  std::vector<float4> spheres = random_spheres();
+  EmbreeSpheres embree_spheres{spheres};
+  std::vector<HitRecord> embree_sphere_hits;
+  embree_spheres.trace(coherent, embree_sphere_hits);
+  size_t sphere_hits = std::count_if(embree_sphere_hits.begin(), embree_sphere_hits.end(),
+                                     [](const HitRecord &h) { return h.primitive != ~0u; });
+  double embree_sphere_rate = best_rate(coherent.size(), 5, [&] { embree_spheres.trace(coherent, scratch); });
+  std::printf("spheres: 1000 analytic spheres, %zu coherent rays (%.0f%% hit)\n", coherent.size(),
+              100.0 * double(sphere_hits) / double(coherent.size()));
+  std::printf("embree (RTC_GEOMETRY_TYPE_SPHERE_POINT, rtcIntersect1, every core)\n  coherent %.2f Mrays/s\n",
+              embree_sphere_rate);
+  Kernel1D trace_instances = [](AccelVar accel, BufferVar<RayRecord> rays, BufferVar<HitRecord> hits) {
+    UInt i = dispatch_id().x;
+    Var<RayRecord> r = rays.read(i);
+    Var<TriangleHit> hit = accel.intersect(make_ray(r.origin, r.direction, 0.f, 1e30f));
+    Var<HitRecord> out;
+    out.primitive = hit.instance;
+    out.t = hit.t;
+    hits.write(i, out);
+  };
+  for (const std::string &name : backends) {
+    Device device = context.create_device(name);
+    Stream stream = device.create_stream();
+    Accel accel = device.create_accel();
+    for (const float4 &s : spheres) {
+      float4x4 m{s.w};
+      m[3] = float4{s.x, s.y, s.z, 1.f};
+      accel.emplace_back(AnalyticShape::SPHERE, m);
+    }
+    auto start = std::chrono::steady_clock::now();
+    stream << accel.build() << synchronize();
+    double build = seconds_since(start);
+    ShaderOption option;
+    option.bounds_checks = false;
+    auto shader = device.compile(trace_instances, option);
+    Buffer<RayRecord> ray_buffer = device.create_buffer<RayRecord>(coherent.size());
+    Buffer<HitRecord> hit_buffer = device.create_buffer<HitRecord>(coherent.size());
+    stream << ray_buffer.copy_from(coherent.data()) << synchronize();
+    auto n = uint32_t(coherent.size());
+    double rate = best_rate(coherent.size(), 3, [&] {
+      stream << shader(accel, ray_buffer, hit_buffer).dispatch(n) << synchronize();
+    });
+    std::vector<HitRecord> hits(coherent.size());
+    stream << hit_buffer.copy_to(hits.data()) << synchronize();
+    std::printf("%s: build %.1f ms (1000 sphere instances)\n  coherent %.2f Mrays/s (%.3f of Embree's), "
+                "%.4f%% of hits as Embree's\n",
+                name.c_str(), 1e3 * build, rate, rate / embree_sphere_rate,
+                100.0 * agreement(hits, embree_sphere_hits));
   }
   return 0;
 }

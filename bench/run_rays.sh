@@ -2,7 +2,8 @@
 # Mrays/s of accel queries on every backend this build has, for coherent
 # (primary) and incoherent (diffuse-bounce) rays on a 102 400-triangle mesh,
 # beside Embree's own throughput on the same rays (rtcIntersect1 on every
-# core), from one run; writes bench/results/rays-<date>.txt.
+# core), and of 1000 analytic spheres (AnalyticShape::SPHERE instances)
+# beside Embree's own spheres, from one run; writes bench/results/rays-<date>.txt.
 #
 #   bench/run_rays.sh [build-dir] [backends...]
 set -euo pipefail

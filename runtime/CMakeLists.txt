@@ -76,7 +76,7 @@ add_library(LuisaBackendCPU
 target_link_libraries(LuisaBackendCPU
   PUBLIC LuisaRuntimeCore
   PRIVATE LuisaBackendCommon LuisaBindlessHeap LuisaCodegenCPU LuisaIR TBB::tbb Boost::context
-          embree luisa_compile_options)
+          embree LuisaHostBvh luisa_compile_options)
 
 add_library(LuisaRuntime src/context.cpp)
 target_compile_definitions(LuisaRuntime PRIVATE LUISA_BACKEND_CPU)

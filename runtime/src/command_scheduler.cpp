@@ -150,7 +150,8 @@ void collect_accesses(const Command &command,
   case Command::Tag::ACCEL_BUILD: {
     auto &c = static_cast<const AccelBuildCommand &>(command);
     for (const AccelInstance &instance : c.instances())
-      add_geometry(accesses, instance.mesh, false);
+      if (instance.kind == AccelInstanceKind::MESH) // analytic shapes read no resource
+        add_geometry(accesses, instance.mesh, false);
     add_geometry(accesses, c.accel(), true);
     return;
   }

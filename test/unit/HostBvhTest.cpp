@@ -6,7 +6,9 @@
 // meshes transformed to world space; the rounding details a kernel must share
 // (exact edge-function signs, a table of bits, near-first order on ties, the
 // closed interval); then the trees' invariants, refit, the layout's words,
-// bad input, and the time of a 200k-triangle build.
+// bad input; analytic shapes (spheres, disks, cylinders) against double
+// precision, at known points, far away, and as instances among meshes; and
+// the time of a 200k-triangle build.
 //
 //===----------------------------------------------------------------------===//
 
@@ -1341,7 +1343,510 @@ TEST(HostBvh, BadInputIsRejectedByName) {
 }
 
 //===----------------------------------------------------------------------===//
-// 7. A large build
+// 7. Analytic shapes
+//===----------------------------------------------------------------------===//
+
+constexpr double kTwoPi = 6.283185307179586476925286766559;
+
+/// An analytic shape's hit in double precision, and whether the float test
+/// may decide otherwise: the ray's line passes within `margin` of the
+/// silhouette (sphere, cylinder) or the rim (disk, the cylinder's ends), or
+/// a root lies within `margin` (relative) of t_min or t_max.
+struct ExactAnalytic {
+  bool hit = false;
+  double t = 0, u = 0, v = 0;
+  bool ambiguous = false;
+  /// 1 - (the line's distance from the centre or axis)^2: near 0 the ray
+  /// grazes the shape and t is ill-conditioned (1 for the disk).
+  double h = 1;
+};
+
+double turns(double x, double y) {
+  double a = std::atan2(y, x) / kTwoPi;
+  return a < 0 ? a + 1 : a;
+}
+
+ExactAnalytic exact_analytic(uint32_t kind, const std::array<double, 3> &o, const std::array<double, 3> &d,
+                             double t_min, double t_max, double margin) {
+  ExactAnalytic result;
+  auto near_bound = [&](double t) {
+    double scale = std::max(1.0, std::abs(t));
+    return std::abs(t - t_min) < margin * scale || std::abs(t - t_max) < margin * scale;
+  };
+  double length = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+  std::vector<double> roots;
+  if (kind == kBvhDisk) {
+    if (std::abs(d[2]) < 1e-6 * length)
+      result.ambiguous = true; // nearly in the plane
+    if (d[2] == 0)
+      return result;
+    roots.push_back(-o[2] / d[2]);
+  } else {
+    int n = kind == kBvhSphere ? 3 : 2;
+    double a = 0, b = 0, c = -1;
+    for (int k = 0; k < n; ++k) {
+      a += d[k] * d[k];
+      b += o[k] * d[k];
+      c += o[k] * o[k];
+    }
+    if (a < 1e-10 * length * length)
+      result.ambiguous = true; // nearly parallel to the cylinder's axis
+    if (a == 0)
+      return result;
+    double l2 = 0;
+    for (int k = 0; k < n; ++k) {
+      double l = o[k] - b / a * d[k];
+      l2 += l * l;
+    }
+    if (std::abs(std::sqrt(l2) - 1) < margin)
+      result.ambiguous = true;
+    result.h = 1 - l2;
+    if (l2 > 1)
+      return result;
+    double root = std::sqrt(a * (1 - l2));
+    double q = b < 0 ? root - b : -(root + b);
+    double t0 = q / a, t1 = q != 0 ? c / q : t0;
+    roots = {std::min(t0, t1), std::max(t0, t1)};
+  }
+  for (double t : roots) {
+    std::array<double, 3> p{o[0] + t * d[0], o[1] + t * d[1], o[2] + t * d[2]};
+    bool in_window = t_min <= t && t <= t_max;
+    bool on_shape = true;
+    if (kind == kBvhDisk) {
+      double r = std::sqrt(p[0] * p[0] + p[1] * p[1]);
+      on_shape = r <= 1;
+      if (std::abs(r - 1) < margin)
+        result.ambiguous |= in_window;
+    }
+    if (kind == kBvhCylinder) {
+      on_shape = 0 <= p[2] && p[2] <= 1;
+      if (std::abs(p[2]) < margin || std::abs(p[2] - 1) < margin)
+        result.ambiguous |= in_window;
+    }
+    if (near_bound(t) && on_shape)
+      result.ambiguous = true;
+    if (result.hit || !in_window || !on_shape)
+      continue;
+    result.hit = true;
+    result.t = t;
+    if (kind == kBvhSphere) {
+      double r = std::sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
+      result.u = turns(p[0], p[1]);
+      result.v = std::acos(std::clamp(p[2] / r, -1.0, 1.0)) / (kTwoPi / 2);
+    } else if (kind == kBvhDisk) {
+      result.u = std::sqrt(p[0] * p[0] + p[1] * p[1]);
+      result.v = turns(p[0], p[1]);
+    } else {
+      result.u = turns(p[0], p[1]);
+      result.v = p[2];
+    }
+  }
+  return result;
+}
+
+/// |a - b| as fractions of a turn: across the seam 0.999 and 0.001 are 0.002 apart.
+double turn_distance(double a, double b) {
+  double difference = std::abs(a - b);
+  return std::min(difference, 1 - difference);
+}
+
+const char *shape_name(uint32_t kind) {
+  return kind == kBvhSphere ? "sphere" : kind == kBvhDisk ? "disk" : "cylinder";
+}
+
+/// A ray from around the shape towards a point near it; some start inside,
+/// some have a window that excludes the near root.
+Ray random_analytic_ray(std::mt19937 &rng, uint32_t kind) {
+  Ray ray;
+  ray.origin = random_point(rng, -3.0f, 3.0f);
+  Vec3 target = random_point(rng, -1.2f, 1.2f);
+  if (kind != kBvhSphere)
+    target[2] = uniform(rng, -0.2f, 1.2f);
+  if (rng() % 5 == 0) // from inside the shape's box
+    ray.origin = random_point(rng, -0.6f, 0.6f);
+  for (int k = 0; k < 3; ++k)
+    ray.direction[k] = (target[k] - ray.origin[k]) * uniform(rng, 0.2f, 3.0f);
+  uint32_t window = rng() % 6;
+  if (window == 0)
+    ray.t_min = uniform(rng, 0.0f, 1.0f);
+  if (window == 1)
+    ray.t_max = uniform(rng, 0.0f, 1.5f);
+  if (window == 2 && kind == kBvhDisk)
+    ray.direction[rng() % 2] = 0.0f;
+  return ray;
+}
+
+TEST(HostBvh, AnalyticShapesAgreeWithDoublePrecision) {
+  for (uint32_t kind : {kBvhSphere, kBvhDisk, kBvhCylinder}) {
+    SCOPED_TRACE(shape_name(kind));
+    std::mt19937 rng{200 + kind};
+    size_t hits = 0, misses = 0, skipped = 0, inside = 0;
+    for (int r = 0; r < 20000; ++r) {
+      Ray ray = random_analytic_ray(rng, kind);
+      ExactAnalytic want = exact_analytic(kind, to_double(ray.origin), to_double(ray.direction), ray.t_min,
+                                          ray.t_max, 1e-4);
+      auto got = intersect_analytic(kind, ray.origin, ray.direction, ray.t_min, ray.t_max);
+      if (want.ambiguous) {
+        ++skipped;
+        continue;
+      }
+      ASSERT_EQ(got.has_value(), want.hit) << "ray " << r << " (t " << want.t << ")";
+      if (!got) {
+        ++misses;
+        continue;
+      }
+      ++hits;
+      float o2 = ray.origin[0] * ray.origin[0] + ray.origin[1] * ray.origin[1] +
+                 (kind == kBvhSphere ? ray.origin[2] * ray.origin[2] : 0.0f);
+      inside += kind != kBvhDisk && o2 < 1.0f;
+      // Grazing rays lose digits of t (the square root of a small H).
+      EXPECT_NEAR(got->t, want.t, (want.h > 0.1 ? 1e-5 : 1e-4) * std::max(1.0, want.t)) << "ray " << r;
+      EXPECT_GE(got->u, 0.0f);
+      EXPECT_LE(got->u, 1.0f);
+      EXPECT_GE(got->v, 0.0f);
+      EXPECT_LE(got->v, 1.0f);
+      if (kind == kBvhDisk) {
+        EXPECT_NEAR(got->u, want.u, 1e-5) << "ray " << r;
+        if (want.u > 1e-3) {
+          EXPECT_LT(turn_distance(got->v, want.v), 1e-4) << "ray " << r << ": v " << got->v << ", want " << want.v;
+        }
+      } else {
+        // The azimuth is meaningless at the sphere's poles.
+        if (kind == kBvhCylinder || std::sin(want.v * kTwoPi / 2) > 1e-3) {
+          EXPECT_LT(turn_distance(got->u, want.u), 1e-4) << "ray " << r << ": u " << got->u << ", want " << want.u;
+        }
+        EXPECT_NEAR(got->v, want.v, kind == kBvhSphere ? 1e-4 : 1e-5) << "ray " << r;
+      }
+    }
+    EXPECT_GT(hits, 3000u);
+    EXPECT_GT(misses, 3000u);
+    EXPECT_LT(skipped, 400u);
+    if (kind != kBvhDisk) {
+      EXPECT_GT(inside, 100u) << "rays from inside";
+    }
+  }
+}
+
+TEST(HostBvh, AnalyticShapesAtKnownPoints) {
+  auto hit = [](uint32_t kind, Vec3 o, Vec3 d, float t_min = 0.0f, float t_max = kInf) {
+    return intersect_analytic(kind, o, d, t_min, t_max);
+  };
+  // Sphere: u = phi / 2pi, v = theta / pi (Mitsuba 3).
+  auto h = hit(kBvhSphere, {3, 0, 0}, {-1, 0, 0});
+  ASSERT_TRUE(h);
+  EXPECT_FLOAT_EQ(h->t, 2.0f);
+  EXPECT_FLOAT_EQ(h->u, 0.0f);
+  EXPECT_FLOAT_EQ(h->v, 0.5f);
+  h = hit(kBvhSphere, {0, 4, 0}, {0, -2, 0}); // t in units of the direction's length
+  ASSERT_TRUE(h);
+  EXPECT_FLOAT_EQ(h->t, 1.5f);
+  EXPECT_FLOAT_EQ(h->u, 0.25f);
+  h = hit(kBvhSphere, {-2, 0, 0}, {1, 0, 0});
+  ASSERT_TRUE(h);
+  EXPECT_FLOAT_EQ(h->u, 0.5f);
+  h = hit(kBvhSphere, {0, -2, 0}, {0, 1, 0});
+  ASSERT_TRUE(h);
+  EXPECT_FLOAT_EQ(h->u, 0.75f);
+  h = hit(kBvhSphere, {0, 0, 5}, {0, 0, -1});
+  ASSERT_TRUE(h);
+  EXPECT_FLOAT_EQ(h->t, 4.0f);
+  EXPECT_FLOAT_EQ(h->u, 0.0f) << "the pole: azimuth 0";
+  EXPECT_FLOAT_EQ(h->v, 0.0f);
+  h = hit(kBvhSphere, {0, 0, -5}, {0, 0, 1});
+  ASSERT_TRUE(h);
+  EXPECT_FLOAT_EQ(h->v, 1.0f);
+  // From inside: the far side; a window past the near root: the far root.
+  h = hit(kBvhSphere, {0, 0, 0}, {1, 0, 0});
+  ASSERT_TRUE(h);
+  EXPECT_FLOAT_EQ(h->t, 1.0f);
+  h = hit(kBvhSphere, {3, 0, 0}, {-1, 0, 0}, 2.5f);
+  ASSERT_TRUE(h);
+  EXPECT_FLOAT_EQ(h->t, 4.0f);
+  EXPECT_FLOAT_EQ(h->u, 0.5f);
+  EXPECT_FALSE(hit(kBvhSphere, {3, 0, 0}, {-1, 0, 0}, 0.0f, 1.99f));
+  EXPECT_FALSE(hit(kBvhSphere, {3, 0, 0}, {-1, 0, 0}, 4.01f));
+  EXPECT_FALSE(hit(kBvhSphere, {3, 0, 0}, {1, 0, 0})) << "pointing away";
+  EXPECT_FALSE(hit(kBvhSphere, {3, 1.001f, 0}, {-1, 0, 0})) << "passing by";
+  EXPECT_FALSE(hit(kBvhSphere, {3, 0, 0}, {0, 0, 0})) << "no direction";
+  // The closed interval: a hit exactly at t_min and at t_max counts.
+  EXPECT_TRUE(hit(kBvhSphere, {3, 0, 0}, {-1, 0, 0}, 2.0f, 2.0f));
+  // A tangent ray touches the sphere (D = 0: one root).
+  h = hit(kBvhSphere, {3, 1, 0}, {-1, 0, 0});
+  ASSERT_TRUE(h);
+  EXPECT_FLOAT_EQ(h->t, 3.0f);
+  EXPECT_FLOAT_EQ(h->u, 0.25f);
+
+  // Disk: u = the radius, v = phi / 2pi (Mitsuba 3); two-sided.
+  h = hit(kBvhDisk, {0.5f, 0, 2}, {0, 0, -1});
+  ASSERT_TRUE(h);
+  EXPECT_FLOAT_EQ(h->t, 2.0f);
+  EXPECT_FLOAT_EQ(h->u, 0.5f);
+  EXPECT_FLOAT_EQ(h->v, 0.0f);
+  h = hit(kBvhDisk, {0, -0.25f, -1}, {0, 0, 4});
+  ASSERT_TRUE(h);
+  EXPECT_FLOAT_EQ(h->t, 0.25f);
+  EXPECT_FLOAT_EQ(h->u, 0.25f);
+  EXPECT_FLOAT_EQ(h->v, 0.75f);
+  h = hit(kBvhDisk, {0, 0, 1}, {0, 0, -1});
+  ASSERT_TRUE(h);
+  EXPECT_FLOAT_EQ(h->u, 0.0f) << "the centre";
+  EXPECT_FLOAT_EQ(h->v, 0.0f);
+  EXPECT_FALSE(hit(kBvhDisk, {1.01f, 0, 1}, {0, 0, -1})) << "outside the rim";
+  EXPECT_FALSE(hit(kBvhDisk, {0, 0, 0}, {1, 0, 0})) << "in the plane";
+  EXPECT_FALSE(hit(kBvhDisk, {0, 0, 1}, {0, 0, -1}, 1.5f));
+
+  // Cylinder: u = phi / 2pi, v = z (Mitsuba 3); open ends.
+  h = hit(kBvhCylinder, {0, 3, 0.25f}, {0, -1, 0});
+  ASSERT_TRUE(h);
+  EXPECT_FLOAT_EQ(h->t, 2.0f);
+  EXPECT_FLOAT_EQ(h->u, 0.25f);
+  EXPECT_FLOAT_EQ(h->v, 0.25f);
+  h = hit(kBvhCylinder, {0, 0, 0.5f}, {-2, 0, 0}); // from inside: the wall
+  ASSERT_TRUE(h);
+  EXPECT_FLOAT_EQ(h->t, 0.5f);
+  EXPECT_FLOAT_EQ(h->u, 0.5f);
+  EXPECT_FLOAT_EQ(h->v, 0.5f);
+  EXPECT_FALSE(hit(kBvhCylinder, {0, 0, -1}, {0, 0, 1})) << "along the axis, through the open ends";
+  EXPECT_FALSE(hit(kBvhCylinder, {0, 3, 1.5f}, {0, -1, 0})) << "above the top";
+  // Entering through the open top: the far wall from inside.
+  h = hit(kBvhCylinder, {-0.5f, 0, 2}, {1, 0, -1});
+  ASSERT_TRUE(h);
+  EXPECT_FLOAT_EQ(h->t, 1.5f);
+  EXPECT_FLOAT_EQ(h->u, 0.0f);
+  EXPECT_FLOAT_EQ(h->v, 0.5f);
+  // The near root is below z = 0, the far one on the side.
+  h = hit(kBvhCylinder, {-3, 0, -1.5f}, {1, 0, 0.5f});
+  ASSERT_TRUE(h);
+  EXPECT_FLOAT_EQ(h->t, 4.0f);
+  EXPECT_FLOAT_EQ(h->v, 0.5f);
+
+  // Not a shape: nothing.
+  EXPECT_FALSE(hit(kBvhMesh, {3, 0, 0}, {-1, 0, 0}));
+  EXPECT_FALSE(hit(7, {3, 0, 0}, {-1, 0, 0}));
+}
+
+TEST(HostBvh, AnalyticShapesStayAccurateFarAway) {
+  // A ray from 10^4 radii away. The textbook discriminant B^2 - AC
+  // cancels to nothing in float here (10^8 - (10^8 - 0.75)); the
+  // formulation of Haines et al. keeps the silhouette and t.
+  auto h = intersect_analytic(kBvhSphere, {0.5f, 0, 1e4f}, {0, 0, -1}, 0, kInf);
+  ASSERT_TRUE(h);
+  EXPECT_NEAR(h->t, 1e4 - std::sqrt(0.75), 2e-3);
+  h = intersect_analytic(kBvhCylinder, {1e4f, 0.5f, 0.5f}, {-1, 0, 0}, 0, kInf);
+  ASSERT_TRUE(h);
+  EXPECT_NEAR(h->t, 1e4 - std::sqrt(0.75), 2e-3);
+  // Random rays from 10^3 to 10^4 radii away at the shapes' silhouettes.
+  std::mt19937 rng{230};
+  for (uint32_t kind : {kBvhSphere, kBvhCylinder}) {
+    size_t hits = 0;
+    for (int r = 0; r < 4000; ++r) {
+      auto u = random_unit(rng);
+      double distance = std::exp(uniform(rng, std::log(1e3f), std::log(1e4f)));
+      Vec3 o{float(u[0] * distance), float(u[1] * distance), float(u[2] * distance)};
+      if (kind == kBvhCylinder)
+        o[2] = uniform(rng, 0.2f, 0.8f);
+      Vec3 target = random_point(rng, -1.1f, 1.1f);
+      target[2] = kind == kBvhCylinder ? o[2] : target[2];
+      Vec3 d{target[0] - o[0], target[1] - o[1], target[2] - o[2]};
+      // Rounding o - (B / A) d costs a few ulps of |o| (10^-3 here).
+      ExactAnalytic want = exact_analytic(kind, to_double(o), to_double(d), 0, kInf, 1e-2);
+      auto got = intersect_analytic(kind, o, d, 0, kInf);
+      if (want.ambiguous)
+        continue;
+      ASSERT_EQ(got.has_value(), want.hit) << shape_name(kind) << " ray " << r;
+      if (!got)
+        continue;
+      ++hits;
+      EXPECT_NEAR(got->t, want.t, 4e-6 * want.t) << shape_name(kind) << " ray " << r;
+    }
+    EXPECT_GT(hits, 1000u) << shape_name(kind);
+  }
+}
+
+/// Brute force over the instances of a flattened accel with its own float
+/// world-to-object rows: what the traversal must find, bit for bit.
+HostHit analytic_brute_force(std::span<const BvhWord> accel, const std::vector<HostInstance> &instances,
+                             const Ray &ray, uint32_t mask, bool opaque_only) {
+  HostHit best;
+  for (uint32_t i = 0; i < instances.size(); ++i) {
+    const HostInstance &instance = instances[i];
+    if ((instance.mask & mask) == 0 || (opaque_only && !instance.opaque))
+      continue;
+    const BvhWord *rows = &accel[accel[0].w + 8 * i + 3];
+    Vec3 o, d;
+    for (int r = 0; r < 3; ++r) {
+      float m0 = bits_float(rows[r].x), m1 = bits_float(rows[r].y), m2 = bits_float(rows[r].z);
+      o[r] = m0 * ray.origin[0] + m1 * ray.origin[1] + m2 * ray.origin[2] + bits_float(rows[r].w);
+      d[r] = m0 * ray.direction[0] + m1 * ray.direction[1] + m2 * ray.direction[2];
+    }
+    auto hit = intersect_analytic(instance.kind, o, d, ray.t_min, ray.t_max);
+    if (hit && (best.instance == ~0u || hit->t < best.t))
+      best = {i, 0, hit->u, hit->v, hit->t};
+  }
+  return best;
+}
+
+TEST(HostBvh, AnalyticInstancesMatchBruteForce) {
+  std::mt19937 rng{240};
+  std::vector<HostInstance> instances;
+  for (int i = 0; i < 60; ++i) {
+    std::array<double, 3> axis{uniform(rng, -1, 1), uniform(rng, -1, 1), uniform(rng, 0.1f, 1)};
+    std::array<double, 3> scale{uniform(rng, 0.05f, 0.4f), uniform(rng, 0.05f, 0.4f), uniform(rng, 0.05f, 0.4f)};
+    if (i % 3 == 0)
+      scale[1] = scale[2] = scale[0]; // uniform scales too
+    Vec3 at = random_point(rng, -2.0f, 2.0f);
+    HostInstance instance;
+    instance.kind = kBvhSphere + uint32_t(i % 3);
+    instance.transform = make_transform(axis, uniform(rng, -180, 180), scale, {at[0], at[1], at[2]});
+    instance.mask = i % 7 == 0 ? 0x2u : 0x1u;
+    instance.opaque = i % 5 != 0;
+    instances.push_back(instance);
+  }
+  std::vector<BvhWord> accel = flatten_accel(instances);
+  EXPECT_EQ(accel[0].y, 2 * instances.size() - 1) << "every instance in the top level";
+  size_t hits = 0;
+  std::set<uint32_t> kinds_hit;
+  for (int r = 0; r < 5000; ++r) {
+    Ray ray;
+    ray.origin = random_point(rng, -4.0f, 4.0f);
+    const HostInstance &aim = instances[rng() % instances.size()];
+    Vec3 target{aim.transform[3], aim.transform[7], aim.transform[11]};
+    for (int k = 0; k < 3; ++k)
+      ray.direction[k] = target[k] + uniform(rng, -0.3f, 0.3f) - ray.origin[k];
+    if (r % 4 == 1)
+      ray.t_max = uniform(rng, 0.3f, 1.0f);
+    if (r % 4 == 2)
+      ray.t_min = uniform(rng, 0.3f, 1.0f);
+    for (uint32_t mask : {0xFFu, 0x2u}) {
+      HostHit want = analytic_brute_force(accel, instances, ray, mask, false);
+      HostHit got = trace_closest(accel, ray.origin, ray.direction, ray.t_min, ray.t_max, mask);
+      ASSERT_EQ(got.instance, want.instance) << "ray " << r << ", mask " << mask;
+      EXPECT_EQ(trace_any(accel, ray.origin, ray.direction, ray.t_min, ray.t_max, mask),
+                analytic_brute_force(accel, instances, ray, mask, true).instance != ~0u)
+          << "ray " << r;
+      if (want.instance == ~0u)
+        continue;
+      ++hits;
+      kinds_hit.insert(instances[want.instance].kind);
+      EXPECT_EQ(got.primitive, 0u);
+      EXPECT_EQ(got.t, want.t);
+      EXPECT_EQ(got.bary_u, want.bary_u);
+      EXPECT_EQ(got.bary_v, want.bary_v);
+    }
+  }
+  EXPECT_GT(hits, 2000u);
+  EXPECT_EQ(kinds_hit, (std::set<uint32_t>{kBvhSphere, kBvhDisk, kBvhCylinder}));
+}
+
+TEST(HostBvh, MixedMeshAndAnalyticInstances) {
+  // A mesh (a soup in the unit cube) behind a sphere, a disk in front of both.
+  Mesh mesh = random_soup(250, 300, false);
+  HostMeshBvh bvh = HostMeshBvh::build(mesh.input());
+  Transform sphere = make_transform({0, 0, 1}, 0, {0.3, 0.3, 0.3}, {0.5, 0.5, -1});
+  Transform disk = make_transform({1, 0, 0}, 0, {0.2, 0.2, 0.2}, {0.5, 0.5, -2});
+  std::vector<HostInstance> instances{{&bvh, kIdentity, 0xFFu, true, kBvhMesh},
+                                      {nullptr, sphere, 0xFFu, true, kBvhSphere},
+                                      {nullptr, disk, 0xFFu, false, kBvhDisk}};
+  std::vector<BvhWord> accel = flatten_accel(instances);
+  std::vector<BvhWord> alone = single_instance_accel(bvh);
+  std::mt19937 rng{251};
+  std::array<size_t, 3> counts{};
+  for (int r = 0; r < 3000; ++r) {
+    Ray ray;
+    ray.origin = {uniform(rng, 0.0f, 1.0f), uniform(rng, 0.0f, 1.0f), -4.0f};
+    ray.direction = {uniform(rng, -0.05f, 0.05f), uniform(rng, -0.05f, 0.05f), 1.0f};
+    HostHit mesh_hit = trace_closest(alone, ray.origin, ray.direction, ray.t_min, ray.t_max, 0xFFu);
+    HostHit want = mesh_hit;
+    if (mesh_hit.instance != ~0u)
+      want.instance = 0;
+    HostHit shapes = analytic_brute_force(accel, {{nullptr, kIdentity, 0u, true, kBvhMesh}, instances[1], instances[2]},
+                                          ray, 0xFFu, false);
+    if (shapes.instance != ~0u && (want.instance == ~0u || shapes.t < want.t))
+      want = shapes;
+    HostHit got = trace_closest(accel, ray.origin, ray.direction, ray.t_min, ray.t_max, 0xFFu);
+    ASSERT_EQ(got.instance, want.instance) << "ray " << r;
+    if (got.instance == ~0u)
+      continue;
+    ++counts[got.instance];
+    EXPECT_EQ(got.t, want.t);
+    EXPECT_EQ(got.primitive, want.primitive);
+    // The disk is not opaque: shadow rays see what is behind it.
+    bool occluded = trace_any(accel, ray.origin, ray.direction, ray.t_min, ray.t_max, 0xFFu);
+    bool behind = mesh_hit.instance != ~0u ||
+                  analytic_brute_force(accel, {{nullptr, kIdentity, 0u, true, kBvhMesh}, instances[1],
+                                               {nullptr, disk, 0u, false, kBvhDisk}},
+                                       ray, 0xFFu, false)
+                          .instance != ~0u;
+    EXPECT_EQ(occluded, behind) << "ray " << r;
+  }
+  EXPECT_GT(counts[0], 100u);
+  EXPECT_GT(counts[1], 100u);
+  EXPECT_GT(counts[2], 50u);
+}
+
+TEST(HostBvh, AnalyticInstanceLayout) {
+  Mesh mesh = random_soup(260, 20, false);
+  HostMeshBvh bvh = HostMeshBvh::build(mesh.input());
+  Transform t = make_transform({0, 1, 0}, 30, {2, 1, 0.5}, {1, 2, 3});
+  std::vector<HostInstance> instances{{nullptr, t, 0x3u, false, kBvhSphere},
+                                      {&bvh, kIdentity, 0xFFu, true, kBvhMesh},
+                                      {&bvh, t, 0xFFu, true, kBvhDisk}, // the mesh is ignored
+                                      {nullptr, t, 0x0u, true, kBvhCylinder}};
+  std::vector<BvhWord> accel = flatten_accel(instances);
+  const BvhWord header = accel[0];
+  EXPECT_EQ(header.x, 4u);
+  EXPECT_EQ(header.y, 5u) << "3 instances in the top level (not the one of mask 0)";
+  // The mesh's data once, right after the instances: analytic shapes have none.
+  EXPECT_EQ(accel.size(), header.w + 8 * header.x + bvh.nodes().size() + bvh.triangles().size());
+  std::array<uint32_t, 4> flags{0u | kBvhSphere << 1, 1u, 1u | kBvhDisk << 1, 1u | kBvhCylinder << 1};
+  for (uint32_t i = 0; i < 4; ++i) {
+    SCOPED_TRACE("instance " + std::to_string(i));
+    const BvhWord *words = &accel[header.w + 8 * i];
+    EXPECT_EQ(words[6].w, flags[i]);
+    EXPECT_EQ(words[6].z, instances[i].mask);
+    if (i != 1) {
+      EXPECT_EQ(words[6].x, 0u);
+      EXPECT_EQ(words[6].y, 0u);
+      EXPECT_EQ(words[7], (BvhWord{0, 0, 0, 0}));
+    }
+  }
+  // Top-level boxes hold the transformed object boxes of the shapes.
+  std::span<const BvhWord> top{accel.data() + header.z, 2 * size_t(header.y)};
+  TreeReport report = check_tree(
+      top, instances.size(), 1,
+      [&](const Box &leaf, uint32_t i) {
+        auto box = instances[i].kind == kBvhMesh
+                       ? std::array<Vec3, 2>{bvh.bounds_min(), bvh.bounds_max()}
+                       : analytic_bounds(instances[i].kind);
+        for (int corner = 0; corner < 8; ++corner) {
+          Vec3 p{box[corner & 1][0], box[(corner >> 1) & 1][1], box[(corner >> 2) & 1][2]};
+          auto w = world_point(instances[i].transform, p);
+          for (int r = 0; r < 3; ++r)
+            if (!(leaf.lo[r] <= w[r] && w[r] <= leaf.hi[r]))
+              return false;
+        }
+        return true;
+      },
+      false);
+  std::vector<uint32_t> members = report.primitives;
+  std::sort(members.begin(), members.end());
+  EXPECT_EQ(members, (std::vector<uint32_t>{0, 1, 2}));
+  EXPECT_EQ(analytic_bounds(kBvhDisk), (std::array<Vec3, 2>{Vec3{-1, -1, 0}, Vec3{1, 1, 0}}));
+  EXPECT_EQ(analytic_bounds(kBvhCylinder), (std::array<Vec3, 2>{Vec3{-1, -1, 0}, Vec3{1, 1, 1}}));
+
+  // Bad input: an unknown kind, a singular transform of a shape.
+  std::vector<HostInstance> unknown{{nullptr, kIdentity, 0xFFu, true, kBvhSphere},
+                                    {nullptr, kIdentity, 0xFFu, true, 4}};
+  EXPECT_THAT(invalid_argument_message([&] { (void)flatten_accel(unknown); }),
+              HasSubstr("instance 1 has an unknown kind 4"));
+  Transform flat = make_transform({0, 0, 1}, 10, {1, 1, 0}, {0, 0, 0});
+  std::vector<HostInstance> singular{{nullptr, flat, 0xFFu, true, kBvhDisk}};
+  EXPECT_THAT(invalid_argument_message([&] { (void)flatten_accel(singular); }),
+              HasSubstr("instance 0: the transform is not invertible"));
+}
+
+//===----------------------------------------------------------------------===//
+// 8. A large build
 //===----------------------------------------------------------------------===//
 
 TEST(HostBvh, LargeBuild) {

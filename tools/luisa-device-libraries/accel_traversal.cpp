@@ -6,7 +6,9 @@
 // the rules of its host reference: a depth-first walk with an explicit
 // stack, near child first, over the top-level tree of instances and, per
 // instance, its mesh's tree in object space; pbrt-v3's robust slab test;
-// the watertight triangle test of Woop, Benthin and Wald (JCGT 2013).
+// the watertight triangle test of Woop, Benthin and Wald (JCGT 2013); for
+// analytic instances (a sphere, disk or cylinder in object space) the
+// intersection of host_bvh.h's intersect_analytic, step for step.
 // One difference: an edge function that rounds to exactly zero is not
 // recomputed in double (that needs f64 on the device). The edge functions of
 // a shared edge are exact negations of each other, so a ray through the
@@ -169,6 +171,71 @@ void traverse_mesh(const BufferVar<uint4> &words, Expr<uint> node_base, Expr<uin
   });
 }
 
+constexpr float kInvTwoPi = 0.159154943091895335768883763372514362f;
+constexpr float kInvPi = 0.318309886183790671537767526745028724f;
+
+/// The azimuth of (x, y) as a fraction of a turn in [0, 1]; 0 at x = y = 0
+/// (where GLSL leaves atan2 undefined).
+Float azimuth(Expr<float> x, Expr<float> y) {
+  Float a = atan2(y, x) * kInvTwoPi;
+  a = ite(a < 0.f, a + 1.f, a);
+  return ite(x == 0.f & y == 0.f, Expr<float>(0.f), a);
+}
+
+/// Intersects the object-space ray with the analytic shape `kind`
+/// (kBvhSphere, kBvhDisk or kBvhCylinder) as host_bvh.h's
+/// intersect_analytic does, and records the hit like a triangle's.
+void intersect_analytic(Expr<uint> kind, Expr<float3> o, Expr<float3> d, Expr<float> t_min,
+                        Expr<float> t_max, Expr<uint> instance, TraversalState &state, bool any) {
+  Bool sphere = kind == kBvhSphere;
+  Bool disk = kind == kBvhDisk;
+  // The quadric (Haines et al.): the sphere over (x, y, z), the cylinder
+  // over (x, y); zeroed z terms add exact zeros, so the cylinder's sums
+  // round as the host's two-term ones.
+  Float oz = ite(sphere, o.z, 0.f), dz = ite(sphere, d.z, 0.f);
+  Float a = (d.x * d.x + d.y * d.y) + dz * dz;
+  Float b = (o.x * d.x + o.y * d.y) + oz * dz;
+  Float c = ((o.x * o.x + o.y * o.y) + oz * oz) - 1.f;
+  Float s = b / a;
+  Float lx = o.x - s * d.x, ly = o.y - s * d.y, lz = oz - s * dz;
+  Float h = 1.f - ((lx * lx + ly * ly) + lz * lz);
+  Float root = sqrt(a * h);
+  Float q = ite(b < 0.f, root - b, -(root + b));
+  Float q0 = q / a;
+  Float q1 = ite(q != 0.f, c / q, q0);
+  Float near = min(q0, q1), far = max(q0, q1);
+  Bool line_hits = a > 0.f & !(h < 0.f);
+  Float z_near = o.z + near * d.z, z_far = o.z + far * d.z;
+  Bool near_ok = line_hits & t_min <= near & near <= t_max &
+                 (sphere | (z_near >= 0.f & z_near <= 1.f));
+  Bool far_ok = line_hits & t_min <= far & far <= t_max &
+                (sphere | (z_far >= 0.f & z_far <= 1.f));
+  // The disk: the plane z = 0.
+  Float t_disk = -o.z / d.z;
+  Float x_disk = o.x + t_disk * d.x, y_disk = o.y + t_disk * d.y;
+  Float r2 = x_disk * x_disk + y_disk * y_disk;
+  Bool disk_ok = d.z != 0.f & t_min <= t_disk & t_disk <= t_max & r2 <= 1.f;
+
+  Float t = ite(disk, t_disk, ite(near_ok, near, far));
+  Bool found = ite(disk, disk_ok, near_ok | far_ok);
+  if (any) {
+    $if (found) { $return(true); };
+    return;
+  }
+  Bool better = ite(state.instance == ~0u, Expr<bool>(true), t < state.t_best);
+  $if (found & better) {
+    Float px = o.x + t * d.x, py = o.y + t * d.y, pz = o.z + t * d.z;
+    Float length = sqrt((px * px + py * py) + pz * pz);
+    Float cos_theta = ite(length > 0.f, clamp(pz / length, -1.f, 1.f), 0.f);
+    Float u = ite(disk, sqrt(r2), azimuth(px, py));
+    Float v = ite(disk, azimuth(x_disk, y_disk), ite(sphere, acos(cos_theta) * kInvPi, pz));
+    state.t_best = t;
+    state.instance = instance;
+    state.primitive = 0u;
+    state.barycentrics = make_float2(u, v);
+  };
+}
+
 /// The top-level walk; `any` makes it an occlusion query that skips
 /// non-opaque instances.
 void traverse(const BufferVar<uint4> &words, Expr<float3> o, Expr<float3> d, Expr<float> t_min,
@@ -184,8 +251,14 @@ void traverse(const BufferVar<uint4> &words, Expr<float3> o, Expr<float3> d, Exp
         skip = skip | (info.w & 1u) == 0u;
       $if (!skip) {
         UInt4 r0 = words.read(base + 3u), r1 = words.read(base + 4u), r2 = words.read(base + 5u);
-        traverse_mesh(words, info.x, info.y, transform_point(r0, r1, r2, o),
-                      transform_vector(r0, r1, r2, d), t_min, t_max, instance, state, any);
+        Float3 local_o = transform_point(r0, r1, r2, o);
+        Float3 local_d = transform_vector(r0, r1, r2, d);
+        UInt kind = (info.w >> 1u) & 3u;
+        $if (kind == kBvhMesh) {
+          traverse_mesh(words, info.x, info.y, local_o, local_d, t_min, t_max, instance, state, any);
+        } $else {
+          intersect_analytic(kind, local_o, local_d, t_min, t_max, instance, state, any);
+        };
       };
     });
   };

@@ -7,7 +7,7 @@
 // accel_traversal.cpp) and recorded at build time (device_libraries.cpp):
 //
 //   luisa.accel.trace_closest(words, origin, direction, t_min, t_max, mask)
-//       -> TriangleHit
+//       -> TriangleHit (of a triangle or an analytic shape)
 //   luisa.accel.trace_any(words, origin, direction, t_min, t_max, mask) -> i1
 //   luisa.accel.instance_transform(words, index) -> float4x4
 //

@@ -53,6 +53,14 @@ inline void check_mesh_content(const std::byte *vertices, size_t vertex_count,
     }
 }
 
+/// The instance's kind is a mesh or one of the analytic shapes.
+inline void check_instance_kind(const AccelInstance &instance, size_t index) {
+  if (uint32_t(instance.kind) > uint32_t(AccelInstanceKind::CYLINDER))
+    throw RuntimeError("accel build: instance #" + std::to_string(index) + " has an unknown kind " +
+                       std::to_string(uint32_t(instance.kind)) +
+                       " (0 mesh, 1 sphere, 2 disk, 3 cylinder)");
+}
+
 /// The transform is finite and invertible (the traversal of OpenCL and
 /// Vulkan maps rays into object space with its inverse).
 inline void check_instance_transform(const AccelInstance &instance, size_t index) {

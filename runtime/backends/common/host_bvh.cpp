@@ -422,9 +422,8 @@ float round_up(double x) {
   return double(f) < x ? std::nextafter(f, kInf) : f;
 }
 
-/// The world box of a mesh's box under the object-to-world rows `m`.
-Aabb world_box(const HostMeshBvh &mesh, const std::array<float, 12> &m) {
-  Vec3 lo = mesh.bounds_min(), hi = mesh.bounds_max();
+/// The world box of the object box [lo, hi] under the object-to-world rows `m`.
+Aabb world_box(const Vec3 &lo, const Vec3 &hi, const std::array<float, 12> &m) {
   std::array<double, 3> world_lo{HUGE_VAL, HUGE_VAL, HUGE_VAL}, world_hi{-HUGE_VAL, -HUGE_VAL, -HUGE_VAL};
   for (int corner = 0; corner < 8; ++corner) {
     double p[3] = {corner & 1 ? hi[0] : lo[0], corner & 2 ? hi[1] : lo[1], corner & 4 ? hi[2] : lo[2]};
@@ -635,7 +634,7 @@ std::optional<TriangleHit> watertight(const ShearedRay &ray, const Vec3 &v0, con
 
 struct InstanceRecord {
   const BvhWord *world_to_object; ///< 3 rows
-  uint32_t node_offset, triangle_offset, mask, flags, triangle_count;
+  uint32_t node_offset, triangle_offset, mask, flags, triangle_count, kind;
 };
 
 InstanceRecord read_instance(const AccelReader &accel, const BvhWord &header, uint32_t index) {
@@ -646,7 +645,10 @@ InstanceRecord read_instance(const AccelReader &accel, const BvhWord &header, ui
   // Word 7 checked first: the rows at words 3-5 are then inside the accel too.
   const BvhWord &last = accel[base + 7];
   const BvhWord &refs = accel[base + 6];
-  return {&accel[base + 3], refs.x, refs.y, refs.z, refs.w, last.x};
+  if (refs.w >> 3)
+    throw std::invalid_argument("trace: instance " + std::to_string(index) + " has flags " +
+                                std::to_string(refs.w) + " (bits above 2 set)");
+  return {&accel[base + 3], refs.x, refs.y, refs.z, refs.w, last.x, (refs.w >> 1) & 3u};
 }
 
 /// The ray in the instance's object space, row by row as host_bvh.h spells it.
@@ -678,8 +680,16 @@ void trace(std::span<const BvhWord> words, const Vec3 &origin, const Vec3 &direc
   traverse(accel, header.z, world, t_min, t_current, [&](uint32_t first, uint32_t count) {
     for (uint64_t i = first; i < uint64_t(first) + count; ++i) {
       InstanceRecord instance = read_instance(accel, header, uint32_t(i));
-      if ((instance.mask & mask) == 0 || instance.triangle_count == 0 ||
-          (opaque_only && (instance.flags & 1u) == 0))
+      if ((instance.mask & mask) == 0 || (opaque_only && (instance.flags & 1u) == 0))
+        continue;
+      if (instance.kind != kBvhMesh) {
+        auto [local_origin, local_direction] = to_object(instance, origin, direction);
+        if (auto h = intersect_analytic(instance.kind, local_origin, local_direction, t_min, t_max))
+          if (hit(uint32_t(i), 0u, TriangleHit{h->t, h->u, h->v}))
+            return true;
+        continue;
+      }
+      if (instance.triangle_count == 0)
         continue;
       auto [local_origin, local_direction] = to_object(instance, origin, direction);
       BoxRay local{local_origin, local_direction};
@@ -705,7 +715,109 @@ void trace(std::span<const BvhWord> words, const Vec3 &origin, const Vec3 &direc
   });
 }
 
+//===----------------------------------------------------------------------===//
+// Analytic shapes (host_bvh.h spells out every rounding step)
+//===----------------------------------------------------------------------===//
+
+constexpr float kInvTwoPi = 0.159154943091895335768883763372514362f;
+constexpr float kInvPi = 0.318309886183790671537767526745028724f;
+
+/// The azimuth of (x, y) as a fraction of a turn in [0, 1].
+float azimuth(float x, float y) {
+  if (x == 0.0f && y == 0.0f)
+    return 0.0f;
+  float a = std::atan2(y, x) * kInvTwoPi;
+  return a < 0.0f ? a + 1.0f : a;
+}
+
+/// The roots of the quadratic of a unit sphere (n = 3) or of the unit
+/// cylinder's (x, y) (n = 2), near first; false when the line misses.
+bool unit_quadric_roots(const Vec3 &o, const Vec3 &d, int n, float &near, float &far) {
+  float a = d[0] * d[0] + d[1] * d[1];
+  float b = o[0] * d[0] + o[1] * d[1];
+  float c = o[0] * o[0] + o[1] * o[1];
+  if (n == 3) {
+    a = a + d[2] * d[2];
+    b = b + o[2] * d[2];
+    c = c + o[2] * o[2];
+  }
+  c = c - 1.0f;
+  if (!(a > 0.0f))
+    return false;
+  float s = b / a;
+  float lx = o[0] - s * d[0], ly = o[1] - s * d[1];
+  float l2 = lx * lx + ly * ly;
+  if (n == 3) {
+    float lz = o[2] - s * d[2];
+    l2 = l2 + lz * lz;
+  }
+  float h = 1.0f - l2;
+  if (h < 0.0f)
+    return false;
+  float root = std::sqrt(a * h);
+  float q = b < 0.0f ? root - b : -(root + b);
+  float q0 = q / a;
+  float q1 = q != 0.0f ? c / q : q0;
+  near = std::fmin(q0, q1);
+  far = std::fmax(q0, q1);
+  return true;
+}
+
 } // namespace
+
+std::array<std::array<float, 3>, 2> analytic_bounds(uint32_t kind) noexcept {
+  switch (kind) {
+  case kBvhSphere: return {{{-1.0f, -1.0f, -1.0f}, {1.0f, 1.0f, 1.0f}}};
+  case kBvhDisk: return {{{-1.0f, -1.0f, 0.0f}, {1.0f, 1.0f, 0.0f}}};
+  case kBvhCylinder: return {{{-1.0f, -1.0f, 0.0f}, {1.0f, 1.0f, 1.0f}}};
+  default: return {{{kInf, kInf, kInf}, {-kInf, -kInf, -kInf}}};
+  }
+}
+
+std::optional<AnalyticHit> intersect_analytic(uint32_t kind, std::array<float, 3> o,
+                                              std::array<float, 3> d, float t_min,
+                                              float t_max) noexcept {
+  auto inside = [&](float t) { return t_min <= t && t <= t_max; };
+  switch (kind) {
+  case kBvhSphere: {
+    float near, far;
+    if (!unit_quadric_roots(o, d, 3, near, far))
+      return std::nullopt;
+    float t = inside(near) ? near : far;
+    if (!inside(t))
+      return std::nullopt;
+    Vec3 p{o[0] + t * d[0], o[1] + t * d[1], o[2] + t * d[2]};
+    float length = std::sqrt((p[0] * p[0] + p[1] * p[1]) + p[2] * p[2]);
+    float z = length > 0.0f ? std::clamp(p[2] / length, -1.0f, 1.0f) : 0.0f;
+    return AnalyticHit{t, azimuth(p[0], p[1]), std::acos(z) * kInvPi};
+  }
+  case kBvhDisk: {
+    if (d[2] == 0.0f)
+      return std::nullopt;
+    float t = -o[2] / d[2];
+    if (!inside(t))
+      return std::nullopt;
+    float x = o[0] + t * d[0], y = o[1] + t * d[1];
+    float r2 = x * x + y * y;
+    if (!(r2 <= 1.0f))
+      return std::nullopt;
+    return AnalyticHit{t, std::sqrt(r2), azimuth(x, y)};
+  }
+  case kBvhCylinder: {
+    float near, far;
+    if (!unit_quadric_roots(o, d, 2, near, far))
+      return std::nullopt;
+    for (float t : {near, far}) {
+      float z = o[2] + t * d[2];
+      if (inside(t) && 0.0f <= z && z <= 1.0f)
+        return AnalyticHit{t, azimuth(o[0] + t * d[0], o[1] + t * d[1]), z};
+    }
+    return std::nullopt;
+  }
+  default:
+    return std::nullopt;
+  }
+}
 
 //===----------------------------------------------------------------------===//
 // HostMeshBvh
@@ -796,17 +908,30 @@ std::vector<BvhWord> flatten_accel(std::span<const HostInstance> instances) {
   std::vector<Vec3> centroids;
   for (size_t i = 0; i < n; ++i) {
     const HostInstance &instance = instances[i];
-    if (instance.mesh == nullptr)
+    if (instance.kind > kBvhCylinder)
+      throw std::invalid_argument("flatten_accel: instance " + std::to_string(i) + " has an unknown kind " +
+                                  std::to_string(instance.kind) + " (0 mesh, 1 sphere, 2 disk, 3 cylinder)");
+    bool analytic = instance.kind != kBvhMesh;
+    if (!analytic && instance.mesh == nullptr)
       throw std::invalid_argument("flatten_accel: instance " + std::to_string(i) + " has no mesh (null)");
     inverses[i] = invert_transform(instance.transform, i);
-    if (instance.mesh->triangle_count() == 0)
-      continue;
-    if (mesh_slot.emplace(instance.mesh, meshes.size()).second)
-      meshes.push_back(instance.mesh);
+    Vec3 lo, hi;
+    if (analytic) {
+      auto box = analytic_bounds(instance.kind);
+      lo = box[0];
+      hi = box[1];
+    } else {
+      if (instance.mesh->triangle_count() == 0)
+        continue;
+      if (mesh_slot.emplace(instance.mesh, meshes.size()).second)
+        meshes.push_back(instance.mesh);
+      lo = instance.mesh->bounds_min();
+      hi = instance.mesh->bounds_max();
+    }
     if (instance.mask == 0)
       continue;
     members.push_back(uint32_t(i));
-    boxes.push_back(world_box(*instance.mesh, instance.transform));
+    boxes.push_back(world_box(lo, hi, instance.transform));
     centroids.push_back(boxes.back().centroid());
   }
 
@@ -842,13 +967,15 @@ std::vector<BvhWord> flatten_accel(std::span<const HostInstance> instances) {
         accel.push_back({as_bits(rows[4 * r]), as_bits(rows[4 * r + 1]), as_bits(rows[4 * r + 2]),
                          as_bits(rows[4 * r + 3])});
     uint32_t node_offset = 0, triangle_offset = 0;
-    auto triangles = uint32_t(instance.mesh->triangle_count());
+    bool analytic = instance.kind != kBvhMesh;
+    auto triangles = analytic ? 0u : uint32_t(instance.mesh->triangle_count());
     if (triangles > 0) {
       uint64_t offset = mesh_offsets[mesh_slot.at(instance.mesh)];
       node_offset = uint32_t(offset);
       triangle_offset = uint32_t(offset + instance.mesh->nodes().size());
     }
-    accel.push_back({node_offset, triangle_offset, instance.mask, instance.opaque ? 1u : 0u});
+    uint32_t flags = (instance.opaque ? 1u : 0u) | instance.kind << 1;
+    accel.push_back({node_offset, triangle_offset, instance.mask, flags});
     accel.push_back({triangles, 0, 0, 0});
   }
   for (const HostMeshBvh *mesh : meshes) {

@@ -35,17 +35,20 @@
 // Top level: one instance per leaf (count 1, a = instance index). Instances
 // whose mesh is empty or whose mask is 0 are left out of the tree (they still
 // have their instance record). A top-level box is the world box of the 8
-// transformed corners of the mesh box, computed in double, widened by
-// 2^-21 times its largest coordinate magnitude (the rounding of the
-// world-to-object ray transform) and rounded outward to float.
+// transformed corners of the mesh box (of an analytic shape: its object box,
+// analytic_bounds), computed in double, widened by 2^-21 times its largest
+// coordinate magnitude (the rounding of the world-to-object ray transform)
+// and rounded outward to float.
 //
 // An instance is 8 words:
 //   words 0-2: rows of object-to-world (3x4, word r = m[r][0..3])
 //   words 3-5: rows of world-to-object (inverted in double, then rounded)
 //   word 6:    (mesh node offset, mesh triangle offset, mask, flags), flags
-//              bit 0 = opaque. Offsets are absolute word offsets; both are 0
-//              for an empty mesh.
-//   word 7:    (mesh triangle count, 0, 0, 0)
+//              bit 0 = opaque, bits 1-2 = the kind: kBvhMesh (0), or the
+//              analytic shape kBvhSphere, kBvhDisk or kBvhCylinder, which has
+//              no bottom-level data. Offsets are absolute word offsets; both
+//              are 0 for an empty mesh and for an analytic shape.
+//   word 7:    (mesh triangle count, 0, 0, 0) (count 0 for an analytic shape)
 //
 // Bottom level (once per mesh, however often it is instanced): the nodes
 // (leaf a indexes the mesh's triangle array), then the triangles, 3 words
@@ -81,6 +84,11 @@
 //   origin as a point and the direction as a vector (not normalized) by
 //   world-to-object, each row as ((m0 * x + m1 * y) + m2 * z) (+ m3 for the
 //   point), in float; t is then the same in both spaces.
+//
+//   Analytic instances (kind != 0): the object-space ray is intersected
+//   with the shape (intersect_analytic) in [t_min, t_max]; the hit has
+//   primitive 0 and the shape's (u, v) as barycentrics. It is a candidate
+//   like a triangle (the same closest/any rules below).
 //
 //   Triangles: the watertight test of Woop, Benthin and Wald (JCGT 2013), see
 //   intersect_triangle. A triangle is a candidate when its t lies in the
@@ -182,18 +190,29 @@ private:
   std::array<float, 3> _bounds_max{-kInf, -kInf, -kInf};
 };
 
-/// One instance of a mesh in an accel.
+/// The kinds of instance (bits 1-2 of an instance record's flags): a mesh, or an
+/// analytic shape in object space (the runtime's AnalyticShape plus one):
+/// the unit sphere |p| = 1; the unit disk x^2 + y^2 <= 1, z = 0; the open
+/// cylinder x^2 + y^2 = 1, 0 <= z <= 1.
+inline constexpr uint32_t kBvhMesh = 0;
+inline constexpr uint32_t kBvhSphere = 1;
+inline constexpr uint32_t kBvhDisk = 2;
+inline constexpr uint32_t kBvhCylinder = 3;
+
+/// One instance of a mesh or of an analytic shape in an accel.
 struct HostInstance {
-  const HostMeshBvh *mesh = nullptr; ///< must not be null; may be an empty mesh
+  const HostMeshBvh *mesh = nullptr; ///< kind kBvhMesh: must not be null; may be an empty mesh. Else ignored
   std::array<float, 12> transform{}; ///< object-to-world, row-major 3x4 (rows x', y', z')
   uint32_t mask = 0xFFu;             ///< visibility mask (8 bits used, like DXR; all 32 kept)
   bool opaque = true;
+  uint32_t kind = kBvhMesh;          ///< kBvhMesh, kBvhSphere, kBvhDisk or kBvhCylinder
 };
 
 /// The flattened accel (layout above). Throws std::invalid_argument, naming the
-/// instance index, for a null mesh, a non-finite transform or a non-invertible
-/// one (|det| < 1e-30 or an inverse that is not finite in float); the check
-/// applies to every instance, including those left out of the top-level tree.
+/// instance index, for an unknown kind, a mesh instance with a null mesh, a
+/// non-finite transform or a non-invertible one (|det| < 1e-30 or an inverse
+/// that is not finite in float); the check applies to every instance,
+/// including those left out of the top-level tree.
 [[nodiscard]] std::vector<BvhWord> flatten_accel(std::span<const HostInstance> instances);
 
 /// A triangle's hit: the ray parameter and the weights of vertices 1 and 2.
@@ -229,6 +248,54 @@ intersect_triangle(std::array<float, 3> origin, std::array<float, 3> direction,
                    std::array<float, 3> v0, std::array<float, 3> v1, std::array<float, 3> v2,
                    float t_min, float t_max) noexcept;
 
+/// An analytic shape's hit: the ray parameter and the surface parameters.
+struct AnalyticHit {
+  float t = 0, u = 0, v = 0;
+};
+
+/// The object-space box of analytic shape `kind` (kBvhSphere: [-1, 1]^3;
+/// kBvhDisk: [-1, 1]^2 x [0, 0]; kBvhCylinder: [-1, 1]^2 x [0, 1]), as
+/// (lo, hi); an empty box (+inf, -inf) for any other kind.
+[[nodiscard]] std::array<std::array<float, 3>, 2> analytic_bounds(uint32_t kind) noexcept;
+
+/// The nearest hit with t in [t_min, t_max] of the object-space ray
+/// origin + t * direction (direction not normalized) with analytic shape
+/// `kind`; nullopt for a miss or another kind. Every backend computes
+/// exactly this, in float, no fused multiply-add (the CPU backend calls it
+/// from Embree; the DSL traversal spells it out again):
+///   dot(a, b) = (a.x * b.x + a.y * b.y) + a.z * b.z (cylinder: x and y only).
+///   Sphere and cylinder (the quadratic of Haines, Günther and
+///   Akenine-Möller, "Precision Improvements for Ray/Sphere Intersection",
+///   Ray Tracing Gems ch. 7, over (x, y, z) for the sphere, (x, y) for the
+///   cylinder): A = dot(d, d), miss unless A > 0 (a cylinder ray parallel
+///   to the axis misses); B = dot(o, d); C = dot(o, o) - 1;
+///   l = o - (B / A) * d per component (the point of the ray's line nearest
+///   the centre, or the axis); H = 1 - dot(l, l), miss if H < 0;
+///   D = A * H (= B^2 - A C without its cancellation far from the shape);
+///   Q = B < 0 ? sqrt(D) - B : -(sqrt(D) + B); the roots q0 = Q / A and
+///   q1 = Q != 0 ? C / Q : q0; near = fmin(q0, q1), far = fmax(q0, q1).
+///   The hit is near if it is accepted, else far if that is: a root is
+///   accepted when t_min <= t <= t_max and, for the cylinder, 0 <= z <= 1
+///   with z = o.z + t * d.z. (A ray from inside a sphere hits its far side.)
+///   Disk: miss if d.z == 0 (a ray in the plane misses); t = -o.z / d.z, miss
+///   unless t_min <= t <= t_max; x = o.x + t * d.x, y = o.y + t * d.y, miss
+///   if x * x + y * y > 1.
+///   (u, v), from the hit point p = o + t * d (per component; the disk's
+///   (x, y) above, z = 0), with a(x, y) = 0 if x == y == 0, else
+///   atan2(y, x) * (1 / (2 pi)), plus 1 when negative (in [0, 1]: 1 only
+///   where a tiny negative angle rounds up):
+///     sphere: u = a(p.x, p.y), v = acos(clamp(p.z / sqrt(dot(p, p)), -1, 1)) * (1 / pi);
+///     disk: u = sqrt(x * x + y * y) (the radius), v = a(x, y);
+///     cylinder: u = a(p.x, p.y), v = z.
+///   These are Mitsuba 3's parameterizations of its sphere, disk and
+///   cylinder. sqrt, atan2 and acos are each platform's (a kernel's within
+///   the bounds docs/dsl.md states), so kernels match this bit for bit only
+///   up to those. Range: the products must stay finite, so the object-space
+///   origin and direction should lie within about 1e-18 to 1e18 in magnitude.
+[[nodiscard]] std::optional<AnalyticHit>
+intersect_analytic(uint32_t kind, std::array<float, 3> origin, std::array<float, 3> direction,
+                   float t_min, float t_max) noexcept;
+
 /// Result of a host traversal; instance == ~0u on a miss.
 struct HostHit {
   uint32_t instance = ~0u, primitive = ~0u;
@@ -243,7 +310,7 @@ struct HostHit {
                                     std::array<float, 3> direction, float t_min, float t_max,
                                     uint32_t mask);
 
-/// Whether any triangle of an opaque instance is hit in [t_min, t_max]
+/// Whether any triangle or analytic shape of an opaque instance is hit in [t_min, t_max]
 /// (stops at the first one). Non-opaque instances (flags bit 0 clear) do not
 /// occlude: shadow rays pass them, as the runtime's AccelInstance documents.
 [[nodiscard]] bool trace_any(std::span<const BvhWord> accel, std::array<float, 3> origin,

@@ -91,6 +91,13 @@ void HostGeometry::build_accel(const AccelBuildCommand &command, CommandList &pe
   std::vector<HostInstance> instances;
   for (size_t i = 0; i < command.instances().size(); ++i) {
     const AccelInstance &instance = command.instances()[i];
+    check_instance_kind(instance, i);
+    if (instance.kind != AccelInstanceKind::MESH) {
+      check_instance_transform(instance, i);
+      instances.push_back({nullptr, instance.transform, instance.mask, instance.opaque,
+                           uint32_t(instance.kind)});
+      continue;
+    }
     std::shared_ptr<Mesh> mesh = _meshes.find(instance.mesh);
     if (!mesh)
       throw RuntimeError("accel build: instance #" + std::to_string(i) +

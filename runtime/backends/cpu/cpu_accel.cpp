@@ -2,13 +2,18 @@
 //
 // Meshes are Embree scenes of one triangle geometry, accels scenes of
 // instance geometries, all in robust mode (watertight triangle tests, no
-// culling of thin boxes). Builds run in the stream's order like any command;
+// culling of thin boxes). Analytic shapes are one Embree scene per kind and
+// device, of one user geometry whose callbacks intersect the object-space
+// ray with host_bvh.h's intersect_analytic (the formulation the other
+// backends' traversal shares); instances place them like meshes, so Embree
+// transforms the rays. Builds run in the stream's order like any command;
 // the ray query functions of ABI.h call rtcIntersect1 / rtcOccluded1.
 //
 //===----------------------------------------------------------------------===//
 
 #include "cpu_device.h"
 #include "../common/geometry_checks.h"
+#include "../common/host_bvh.h"
 #include "../common/messages.h"
 
 #include "luisa/runtime/error.h"
@@ -16,7 +21,10 @@
 #include <embree3/rtcore.h>
 
 #include <cmath>
+#include <cstdint>
 #include <cstring>
+#include <limits>
+#include <optional>
 
 namespace luisa::compute::cpu {
 
@@ -52,7 +60,119 @@ void skip_non_opaque(const RTCFilterFunctionNArguments *args) {
   }
 }
 
+//===----------------------------------------------------------------------===//
+// Analytic shapes as Embree user geometries
+//===----------------------------------------------------------------------===//
+
+/// The shape a user geometry's callbacks intersect, as its user pointer.
+uint32_t kind_of(void *user) { return uint32_t(reinterpret_cast<uintptr_t>(user)); }
+
+void analytic_box(const RTCBoundsFunctionArguments *args) {
+  auto box = backend::analytic_bounds(kind_of(args->geometryUserPtr));
+  // A little wider than the shape: a hit the float test accepts just
+  // outside it (at a silhouette) is not culled by the box.
+  constexpr float pad = 0x1p-20f;
+  *args->bounds_o = {box[0][0] - pad, box[0][1] - pad, box[0][2] - pad, 0.0f,
+                     box[1][0] + pad, box[1][1] + pad, box[1][2] + pad, 0.0f};
+}
+
+/// The shape's hit of an object-space ray (Embree passes the instance's
+/// ray transformed, its direction not renormalized: t is the world t).
+std::optional<backend::AnalyticHit> analytic_hit(void *user, const RTCRay &ray) {
+  return backend::intersect_analytic(kind_of(user), {ray.org_x, ray.org_y, ray.org_z},
+                                     {ray.dir_x, ray.dir_y, ray.dir_z}, ray.tnear, ray.tfar);
+}
+
+RTCHit candidate_hit(const backend::AnalyticHit &hit, const RTCIntersectContext *context,
+                     unsigned primitive, unsigned geometry) {
+  RTCHit candidate{};
+  candidate.u = hit.u;
+  candidate.v = hit.v;
+  candidate.primID = primitive;
+  candidate.geomID = geometry;
+  for (unsigned level = 0; level < RTC_MAX_INSTANCE_LEVEL_COUNT; ++level)
+    candidate.instID[level] = context->instID[level];
+  return candidate;
+}
+
+// The CPU backend traces single rays (rtcIntersect1 / rtcOccluded1), so the
+// callbacks see packets of one ray (N == 1) only.
+void analytic_intersect(const RTCIntersectFunctionNArguments *args) {
+  if (args->N != 1 || args->valid[0] != -1)
+    return;
+  auto *rayhit = reinterpret_cast<RTCRayHit *>(args->rayhit);
+  std::optional<backend::AnalyticHit> hit = analytic_hit(args->geometryUserPtr, rayhit->ray);
+  if (!hit)
+    return;
+  RTCHit candidate = candidate_hit(*hit, args->context, args->primID, args->geomID);
+  // Filters (none today for closest hits) see the candidate's distance.
+  int valid = -1;
+  RTCFilterFunctionNArguments filter{&valid, args->geometryUserPtr, args->context,
+                                     reinterpret_cast<RTCRayN *>(&rayhit->ray),
+                                     reinterpret_cast<RTCHitN *>(&candidate), 1};
+  float previous = rayhit->ray.tfar;
+  rayhit->ray.tfar = hit->t;
+  rtcFilterIntersection(args, &filter);
+  if (valid == -1)
+    rayhit->hit = candidate;
+  else
+    rayhit->ray.tfar = previous;
+}
+
+void analytic_occluded(const RTCOccludedFunctionNArguments *args) {
+  if (args->N != 1 || args->valid[0] != -1)
+    return;
+  auto *ray = reinterpret_cast<RTCRay *>(args->ray);
+  std::optional<backend::AnalyticHit> hit = analytic_hit(args->geometryUserPtr, *ray);
+  if (!hit)
+    return;
+  RTCHit candidate = candidate_hit(*hit, args->context, args->primID, args->geomID);
+  // The context filter (skip_non_opaque) drops hits of non-opaque instances.
+  int valid = -1;
+  RTCFilterFunctionNArguments filter{&valid, args->geometryUserPtr, args->context,
+                                     args->ray, reinterpret_cast<RTCHitN *>(&candidate), 1};
+  float previous = ray->tfar;
+  ray->tfar = hit->t;
+  rtcFilterOcclusion(args, &filter);
+  ray->tfar = valid == -1 ? -std::numeric_limits<float>::infinity() : previous;
+}
+
+/// A scene of one user geometry of one primitive: the shape `kind`.
+RTCScene new_analytic_scene(RTCDevice device, uint32_t kind) {
+  RTCScene scene = rtcNewScene(device);
+  rtcSetSceneFlags(scene, RTC_SCENE_FLAG_ROBUST | RTC_SCENE_FLAG_CONTEXT_FILTER_FUNCTION);
+  RTCGeometry geometry = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_USER);
+  rtcSetGeometryUserPrimitiveCount(geometry, 1);
+  rtcSetGeometryUserData(geometry, reinterpret_cast<void *>(uintptr_t(kind)));
+  rtcSetGeometryBoundsFunction(geometry, analytic_box, nullptr);
+  rtcSetGeometryIntersectFunction(geometry, analytic_intersect);
+  rtcSetGeometryOccludedFunction(geometry, analytic_occluded);
+  rtcCommitGeometry(geometry);
+  rtcAttachGeometryByID(scene, geometry, 0);
+  rtcReleaseGeometry(geometry); // the scene holds it
+  rtcCommitScene(scene);
+  return scene;
+}
+
 } // namespace
+
+void *CpuDevice::analytic_scene(AccelInstanceKind kind) {
+  std::lock_guard lock{_analytic_mutex};
+  void *&scene = _analytic_scenes[uint32_t(kind) - 1];
+  if (!scene) {
+    scene = new_analytic_scene(embree(_embree), uint32_t(kind));
+    check_embree(embree(_embree), "accel build (analytic shapes)");
+  }
+  return scene;
+}
+
+void CpuDevice::release_analytic_scenes() noexcept {
+  for (void *&scene : _analytic_scenes)
+    if (scene) {
+      rtcReleaseScene(scene_of(scene));
+      scene = nullptr;
+    }
+}
 
 void *create_embree_device() {
   RTCDevice device = rtcNewDevice(nullptr);
@@ -171,9 +291,18 @@ std::function<void()> CpuDevice::prepare_mesh_build(const MeshBuildCommand &comm
 
 std::function<void()> CpuDevice::prepare_accel_build(const AccelBuildCommand &command) {
   std::shared_ptr<CpuAccel> accel = backend::find_or_throw(_accels, command.accel(), "accel build", "accel");
+  // Per instance its mesh, or null and the scene of its analytic shape.
   std::vector<std::shared_ptr<CpuMesh>> meshes;
+  std::vector<void *> analytic(command.instances().size(), nullptr);
   for (size_t i = 0; i < command.instances().size(); ++i) {
     const AccelInstance &instance = command.instances()[i];
+    backend::check_instance_kind(instance, i);
+    if (instance.kind != AccelInstanceKind::MESH) {
+      backend::check_instance_transform(instance, i);
+      analytic[i] = analytic_scene(instance.kind);
+      meshes.push_back(nullptr);
+      continue;
+    }
     std::shared_ptr<CpuMesh> mesh = _meshes.find(instance.mesh);
     if (!mesh)
       throw RuntimeError("accel build: instance #" + std::to_string(i) +
@@ -182,14 +311,17 @@ std::function<void()> CpuDevice::prepare_accel_build(const AccelBuildCommand &co
     meshes.push_back(std::move(mesh));
   }
   RTCDevice device = embree(_embree);
-  return [device, accel, meshes = std::move(meshes), command = command] {
+  return [device, accel, meshes = std::move(meshes), analytic = std::move(analytic),
+          command = command] {
     const std::vector<AccelInstance> &instances = command.instances();
     for (size_t i = 0; i < meshes.size(); ++i)
-      if (!meshes[i]->built)
+      if (meshes[i] && !meshes[i]->built)
         throw RuntimeError("accel build: the mesh of instance #" + std::to_string(i) +
                            " was never built (build meshes before the accels that use them)");
+    // Instance geometries keep their instanced scene: a refit needs the
+    // same mesh or analytic shape at every index.
     bool refit = command.request() == AccelBuildRequest::PREFER_UPDATE && accel->scene &&
-                 accel->meshes == meshes;
+                 accel->meshes == meshes && accel->analytic == analytic;
     if (!refit) {
       for (void *geometry : accel->geometries)
         if (geometry)
@@ -201,6 +333,7 @@ std::function<void()> CpuDevice::prepare_accel_build(const AccelBuildCommand &co
       rtcSetSceneFlags(scene, RTC_SCENE_FLAG_ROBUST | RTC_SCENE_FLAG_CONTEXT_FILTER_FUNCTION);
       accel->scene = scene;
       accel->meshes = meshes;
+      accel->analytic = analytic;
     }
     accel->transforms.resize(12 * instances.size());
     accel->flags.resize(instances.size());
@@ -211,7 +344,7 @@ std::function<void()> CpuDevice::prepare_accel_build(const AccelBuildCommand &co
       accel->flags[i] = instance.opaque ? 1u : 0u;
       accel->has_non_opaque |= !instance.opaque;
       // Empty meshes and instances no ray can see stay out of the scene.
-      bool visible = meshes[i]->triangle_count != 0 && instance.mask != 0;
+      bool visible = (analytic[i] || meshes[i]->triangle_count != 0) && instance.mask != 0;
       RTCGeometry geometry = geometry_of(accel->geometries[i]);
       if (!visible) {
         if (geometry) {
@@ -223,7 +356,7 @@ std::function<void()> CpuDevice::prepare_accel_build(const AccelBuildCommand &co
       }
       if (!geometry) {
         geometry = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_INSTANCE);
-        rtcSetGeometryInstancedScene(geometry, scene_of(meshes[i]->scene));
+        rtcSetGeometryInstancedScene(geometry, scene_of(analytic[i] ? analytic[i] : meshes[i]->scene));
         rtcAttachGeometryByID(scene_of(accel->scene), geometry, unsigned(i));
         accel->geometries[i] = geometry;
       }

@@ -79,6 +79,7 @@ CpuDevice::~CpuDevice() noexcept {
   _shaders.clear();
   _accels.clear();
   _meshes.clear();
+  release_analytic_scenes();
   release_embree_device(_embree);
 }
 

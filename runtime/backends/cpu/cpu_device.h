@@ -20,6 +20,7 @@
 #include "../common/bindless_heap.h"
 #include "../common/resource_table.h"
 
+#include <array>
 #include <atomic>
 #include <condition_variable>
 #include <deque>
@@ -81,7 +82,10 @@ struct CpuMesh {
 struct CpuAccel {
   void *scene = nullptr;  // RTCScene
   std::vector<void *> geometries;  // RTCGeometry per instance (null: not attached)
+  /// Per instance: its mesh (null for an analytic shape) and the scene of
+  /// its analytic shape (null for a mesh), as attached.
   std::vector<std::shared_ptr<CpuMesh>> meshes;
+  std::vector<void *> analytic;
   std::vector<float> transforms;
   std::vector<uint32_t> flags;
   bool has_non_opaque = false;
@@ -200,6 +204,9 @@ private:
   std::function<void()> prepare_dispatch(ShaderDispatchCommand &command);
   std::function<void()> prepare_mesh_build(const MeshBuildCommand &command);
   std::function<void()> prepare_accel_build(const AccelBuildCommand &command);
+  /// The Embree scene (RTCScene) of an analytic shape, made on first use.
+  void *analytic_scene(AccelInstanceKind kind);
+  void release_analytic_scenes() noexcept;
 
   uint64_t next_handle() noexcept { return _next_handle.fetch_add(1); }
   /// Bindless arrays as packed heaps (bindless_heap.h).
@@ -228,6 +235,10 @@ private:
 
   /// The Embree device (RTCDevice) every mesh and accel is built on.
   void *_embree = nullptr;
+  /// One scene per analytic shape (AccelInstanceKind - 1), shared by every
+  /// accel of the device.
+  std::mutex _analytic_mutex;
+  std::array<void *, 3> _analytic_scenes{};
   backend::ResourceTable<CpuBuffer> _buffers;
   backend::ResourceTable<CpuMesh> _meshes;
   backend::ResourceTable<CpuAccel> _accels;

@@ -15,6 +15,19 @@
 // Triangles are two-sided and the test is watertight: a ray through a
 // shared edge or vertex of a closed mesh hits one of its triangles.
 //
+// Instances of analytic shapes (accel.emplace_back(AnalyticShape::SPHERE,
+// transform), also DISK and CYLINDER; luisa/runtime/accel.h) are hit
+// exactly, in the same float formulation on every backend, and report the
+// same TriangleHit: `primitive` 0, `t` as for triangles, and as
+// `barycentrics` the surface parameters (u, v) Mitsuba 3 gives the shape,
+// from the object-space hit point p with phi = atan2(p.y, p.x) in
+// [0, 2 pi) (0 where p.x = p.y = 0):
+//   SPHERE   (|p| = 1):                      u = phi / 2pi, v = acos(p.z) / pi
+//   DISK     (x^2 + y^2 <= 1, z = 0):        u = sqrt(p.x^2 + p.y^2), v = phi / 2pi
+//   CYLINDER (x^2 + y^2 = 1, 0 <= z <= 1):   u = phi / 2pi, v = p.z
+// The shapes are two-sided (a ray from inside a sphere or cylinder hits its
+// far side; a cylinder has no caps). docs/runtime.md has the details.
+//
 //===----------------------------------------------------------------------===//
 
 #pragma once
@@ -35,8 +48,9 @@ struct Ray {
 
 /// The closest hit: instance and triangle index, barycentric coordinates
 /// (the weights of the triangle's vertices 1 and 2) and the distance along
-/// the ray in units of its direction's length. A miss has instance ~0u and
-/// the other members undefined.
+/// the ray in units of its direction's length. For an analytic instance
+/// `primitive` is 0 and `barycentrics` are the shape's (u, v) (above). A
+/// miss has instance ~0u and the other members undefined.
 struct TriangleHit {
   uint instance;
   uint primitive;

@@ -9,10 +9,16 @@
 //   accel.emplace_back(mesh, make_float4x4(...));
 //   stream << mesh.build() << accel.build() << render(accel).dispatch(n);
 //
+// An instance may instead hold an analytic shape (AnalyticShape: a sphere,
+// a disk or an open cylinder in object space), which needs no resource and
+// no build of its own and is intersected exactly rather than tessellated:
+//
+//   accel.emplace_back(AnalyticShape::SPHERE, translation(c) * scaling(r));
+//
 // Kernels trace rays with `accel.intersect(ray)` and
 // `accel.intersect_any(ray)` (luisa/dsl/rtx.h). The CPU backend builds with
-// Embree; OpenCL and Vulkan build a two-level BVH on the host and traverse
-// it in the kernel (docs/runtime.md).
+// Embree (analytic shapes are user geometries); OpenCL and Vulkan build a
+// two-level BVH on the host and traverse it in the kernel (docs/runtime.md).
 //
 //===----------------------------------------------------------------------===//
 
@@ -32,6 +38,24 @@ namespace luisa::compute {
 struct Triangle {
   uint i0, i1, i2;
 };
+
+/// Analytic primitives an accel instance may hold instead of a mesh, in
+/// object space; the instance's transform places (and may scale
+/// non-uniformly) them. A hit reports primitive 0 and, as barycentrics, the
+/// surface parameters (u, v) Mitsuba 3 gives the shape, computed from the
+/// object-space hit point p (phi = atan2(p.y, p.x), plus 2 pi when negative):
+///   SPHERE:   u = phi / (2 pi), v = theta / pi with theta = acos(p.z);
+///   DISK:     u = sqrt(p.x^2 + p.y^2) (the radius), v = phi / (2 pi);
+///   CYLINDER: u = phi / (2 pi), v = p.z.
+/// Surfaces are two-sided (a ray from inside the sphere hits its far side).
+enum class AnalyticShape : uint32_t {
+  SPHERE,   ///< the unit sphere |p| = 1 centred at the origin
+  DISK,     ///< the unit disk x^2 + y^2 <= 1 in the plane z = 0
+  CYLINDER, ///< the side x^2 + y^2 = 1, 0 <= z <= 1 (open: no caps)
+};
+static_assert(uint32_t(AccelInstanceKind::SPHERE) == uint32_t(AnalyticShape::SPHERE) + 1 &&
+              uint32_t(AccelInstanceKind::DISK) == uint32_t(AnalyticShape::DISK) + 1 &&
+              uint32_t(AccelInstanceKind::CYLINDER) == uint32_t(AnalyticShape::CYLINDER) + 1);
 
 class Mesh final : public Resource {
 public:
@@ -83,6 +107,22 @@ public:
                          ": the mesh was moved from or never created");
     AccelInstance instance;
     instance.mesh = mesh.handle();
+    instance.transform = to_rows(transform);
+    instance.mask = mask;
+    instance.opaque = opaque;
+    _instances.push_back(instance);
+  }
+  /// Adds an instance of an analytic shape with object-to-world `transform`
+  /// (affine, invertible; its last row is ignored). Masks and the opaque
+  /// flag mean what they mean for meshes.
+  void emplace_back(AnalyticShape shape, const float4x4 &transform = float4x4{1.f},
+                    uint32_t mask = 0xffu, bool opaque = true) {
+    if (uint32_t(shape) > uint32_t(AnalyticShape::CYLINDER))
+      throw RuntimeError("accel instance #" + std::to_string(_instances.size()) +
+                         ": unknown analytic shape " + std::to_string(uint32_t(shape)) +
+                         " (SPHERE, DISK and CYLINDER are 0, 1 and 2)");
+    AccelInstance instance;
+    instance.kind = AccelInstanceKind(uint32_t(shape) + 1);
     instance.transform = to_rows(transform);
     instance.mask = mask;
     instance.opaque = opaque;

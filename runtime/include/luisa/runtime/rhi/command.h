@@ -272,22 +272,32 @@ private:
   size_t _triangle_offset, _triangle_size;
 };
 
-/// One instance of an accel: a mesh placed by an affine object-to-world
-/// transform (row-major 3x4), seen by rays whose mask shares a bit with
-/// `mask`. Rays stop at the first hit of an opaque instance in
-/// `intersect_any`; a non-opaque one (glass, foliage cards) does not occlude
-/// there, so shadow rays pass it, while `intersect` reports it like any
-/// other.
+/// What an accel instance holds: a mesh (named by AccelInstance::mesh), or
+/// one of the analytic shapes of accel.h's AnalyticShape, defined in object
+/// space (SPHERE: |p| = 1; DISK: x^2 + y^2 <= 1, z = 0; CYLINDER: x^2 + y^2
+/// = 1, 0 <= z <= 1, open). Each analytic value is AnalyticShape's plus one.
+/// Backends reject any other value at the accel build.
+enum class AccelInstanceKind : uint32_t { MESH = 0, SPHERE = 1, DISK = 2, CYLINDER = 3 };
+
+/// One instance of an accel: a mesh or an analytic shape placed by an
+/// affine object-to-world transform (row-major 3x4), seen by rays whose
+/// mask shares a bit with `mask`. Rays stop at the first hit of an opaque
+/// instance in `intersect_any`; a non-opaque one (glass, foliage cards)
+/// does not occlude there, so shadow rays pass it, while `intersect`
+/// reports it like any other. `mesh` is ignored (and should stay invalid)
+/// unless `kind` is MESH.
 struct AccelInstance {
   uint64_t mesh = invalid_resource_handle;
   std::array<float, 12> transform{1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0};
   uint32_t mask = 0xffu;
   bool opaque = true;
+  AccelInstanceKind kind = AccelInstanceKind::MESH;
 };
 
 /// Builds an accel's top-level hierarchy over its instances (a snapshot:
 /// the meshes must have been built, and building a mesh again needs the
-/// accels that use it built again).
+/// accels that use it built again; analytic instances need no build of
+/// their own).
 class AccelBuildCommand final : public Command {
 public:
   AccelBuildCommand(uint64_t accel, AccelBuildRequest request,
