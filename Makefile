@@ -2,10 +2,11 @@
 #
 #   make build     bootstrap (install missing Debian packages), configure, build
 #   make test      build, then run every test (lit suites and unit tests) with ctest
-#   make render    build and render the bundled Cornell box to
-#                  $(BUILD_DIR)/cornell-box.png and .exr (RENDER_FLAGS: more
-#                  luisa-render options, e.g. --spp 256 --device cpu)
-#   make fuzz      run the IR parser fuzzer for FUZZ_SECONDS (default 60)
+#   make render    build and render the bundled Cornell box scene file
+#                  (renderer/scenes/cornell-box.xml) to $(BUILD_DIR)/cornell-box.png
+#                  and .exr (RENDER_FLAGS: more luisa-render options, e.g.
+#                  --spp 256 --device vulkan, or SCENE=path/to/scene.xml)
+#   make fuzz      run the IR parser and scene-file fuzzers for FUZZ_SECONDS each
 #   make docs      regenerate docs/generated/ from the ODS descriptions
 #
 # Variables: BUILD_DIR (build), BUILD_TYPE (Release), CXX / CC (clang++-19 /
@@ -19,6 +20,7 @@ JOBS ?= $(shell nproc)
 FUZZ_SECONDS ?= 60
 FUZZ_BUILD_DIR ?= build-fuzz
 RENDER_FLAGS ?=
+SCENE ?= renderer/scenes/cornell-box.xml
 
 CMAKE_FLAGS = -G Ninja \
   -DCMAKE_BUILD_TYPE=$(BUILD_TYPE) \
@@ -46,8 +48,9 @@ test: build
 	cd $(BUILD_DIR) && ctest --output-on-failure -j $(JOBS)
 
 render: build
-	$(BUILD_DIR)/bin/luisa-render --spp 64 --resolution 256x256 $(RENDER_FLAGS) \
-	  --output $(BUILD_DIR)/cornell-box.exr --output $(BUILD_DIR)/cornell-box.png
+	$(BUILD_DIR)/bin/luisa-render $(SCENE) $(RENDER_FLAGS) \
+	  --output $(BUILD_DIR)/$(basename $(notdir $(SCENE))).exr \
+	  --output $(BUILD_DIR)/$(basename $(notdir $(SCENE))).png
 
 fuzz: bootstrap
 	@scripts/fuzz.sh $(FUZZ_BUILD_DIR) $(FUZZ_SECONDS)

@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
-# Samples per second of the first-light path tracer on every backend this
-# build has, at 256x256, 64 spp, 8 bounces (issue 10's settings), from one
-# script run, beside Blender's Cycles on the same scene with the same
-# settings (renderer/reference/cycles_cornell_box.py) and Embree's own
-# pathtracer on its Cornell box (embree-tools); writes
+# Samples per second of the path tracer on the bundled Cornell box
+# (renderer/scenes/cornell-box.xml) on every backend this build has, at
+# 256x256, 64 spp, eight bounces (Mitsuba's max_depth 9), Russian roulette
+# from depth 3, from one script run, beside Blender's Cycles reading the same
+# scene file with the same settings (renderer/reference/cycles_reference.py)
+# and Embree's own pathtracer on its Cornell box (embree-tools); writes
 # bench/results/render-<date>.txt.
 #
 #   bench/run_render.sh [build-dir] [backends...]
@@ -17,10 +18,10 @@ out=bench/results/render-$(date +%Y%m%d).txt
 tmp=$(mktemp -d)
 {
   echo "# $(date -u) on $(uname -n): $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2)"
-  echo "# luisa-render --scene cornell-box --resolution 256x256 --spp 64 --max-depth 8"
+  echo "# luisa-render renderer/scenes/cornell-box.xml -D res=256 -D spp=64 (max_depth 9, rr_depth 3)"
   for backend in "${backends[@]}"; do
-    "$build/bin/luisa-render" --quiet --device "$backend" --resolution 256x256 --spp 64 \
-      --max-depth 8 -o "$tmp/$backend.exr" 2>&1 | tee "$tmp/$backend.log"
+    "$build/bin/luisa-render" renderer/scenes/cornell-box.xml --quiet --device "$backend" \
+      -D res=256 -D spp=64 -o "$tmp/$backend.exr" 2>&1 | tee "$tmp/$backend.log"
   done
   echo
   echo "samples per second (render passes only, compile excluded):"
@@ -41,9 +42,9 @@ tmp=$(mktemp -d)
   if command -v blender >/dev/null; then
     # Cycles (CPU, every core) on the same scene: its own render time.
     for spp in 1 64; do
-      blender -b --factory-startup -noaudio -P renderer/reference/cycles_cornell_box.py -- \
-        --output "$tmp/cycles-$spp.exr" --resolution 256 --spp $spp --max-depth 8 \
-        > "$tmp/cycles-$spp.log" 2>&1
+      blender -b --factory-startup -noaudio -P renderer/reference/cycles_reference.py -- \
+        --scene renderer/scenes/cornell-box.xml -D res=256 --output "$tmp/cycles-$spp.exr" \
+        --spp $spp > "$tmp/cycles-$spp.log" 2>&1
     done
     seconds() { grep -o ' Time: [0-9:.]*' "$1" | tail -1 | awk -F'[: ]+' '{print $3 * 60 + $4}'; }
     t1=$(seconds "$tmp/cycles-1.log"); t64=$(seconds "$tmp/cycles-64.log")

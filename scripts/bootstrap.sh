@@ -7,7 +7,7 @@ packages=(
   # Compiler toolchain and build.
   clang-19 lld-19 llvm-19-dev llvm-19-tools libclang-rt-19-dev
   libmlir-19-dev mlir-19-tools
-  cmake ninja-build ccache make python3 libzstd-dev bc
+  cmake ninja-build ccache make python3 python3-venv libzstd-dev bc
   # SPIR-V and Vulkan.
   spirv-tools spirv-headers glslang-dev glslang-tools
   libvulkan-dev mesa-vulkan-drivers vulkan-validationlayers
@@ -17,6 +17,7 @@ packages=(
   libembree-dev libopenexr-dev libstb-dev
   # Libraries the layers use instead of hand-written code.
   nlohmann-json3-dev libpugixml-dev libtinyobjloader-dev libtbb-dev libcli11-dev libfmt-dev
+  zlib1g-dev
   libboost-context-dev
   # Tests and benchmarks.
   libgtest-dev libbenchmark-dev

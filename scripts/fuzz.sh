@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Fuzzes the IR reader (parser + verifier + bytecode reader) for a bounded time.
+# Fuzzes the IR reader (parser + verifier + bytecode reader) and the scene-
+# file reader (Mitsuba XML and the plugins it creates), each for a bounded time.
 #
 #   scripts/fuzz.sh [BUILD_DIR] [SECONDS]     (make fuzz FUZZ_SECONDS=...)
 #
@@ -20,7 +21,7 @@ cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DCMAKE_CXX_COMPILER=clang++-19 -DCMAKE_C_COMPILER=clang-19 \
   -DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCMAKE_C_COMPILER_LAUNCHER=ccache \
   -DLUISA_BUILD_FUZZERS=ON -DLUISA_BUILD_TESTS=OFF > /dev/null
-cmake --build "$build" --target luisa-ir-fuzzer luisa-opt
+cmake --build "$build" --target luisa-ir-fuzzer luisa-opt luisa-scene-fuzzer
 
 work="$build/fuzz"
 rm -rf "$work/artifacts" && mkdir -p "$work/corpus" "$work/seed" "$work/artifacts"
@@ -35,3 +36,30 @@ ASAN_OPTIONS=detect_leaks=0:allow_user_poisoning=0 "$build/bin/luisa-ir-fuzzer" 
 set -e
 
 python3 test/utils/triage_fuzz.py "$build/bin/luisa-opt" "$work/artifacts" "$work/fuzz.log"
+
+# The scene-file reader: seeded with every scene file of the project (and of
+# the shared data, where it exists). Every crash, leak of a non-SceneError
+# exception or timeout is a bug: the reader must turn any input into a scene
+# or a located error.
+scenes="$build/fuzz-scenes"
+rm -rf "$scenes" && mkdir -p "$scenes/corpus" "$scenes/seed" "$scenes/artifacts"
+find renderer/scenes ../shared/data/mitsuba -name '*.xml' 2>/dev/null | while read -r f; do
+  cp "$f" "$scenes/seed/$(echo "$f" | tr '/' '_')"
+done
+for f in test/tools/luisa-render-bad-scenes.test; do
+  /usr/lib/llvm-19/bin/split-file "$f" "$scenes/split"
+  cp "$scenes"/split/*.xml "$scenes/seed/"
+done
+set +e
+ASAN_OPTIONS=detect_leaks=0 "$build/bin/luisa-scene-fuzzer" \
+  -fork="$jobs" -ignore_crashes=1 -ignore_timeouts=1 -ignore_ooms=1 \
+  -max_total_time="$seconds" -timeout=10 -rss_limit_mb=4096 -max_len=16384 \
+  -dict=test/fuzz/scene.dict -artifact_prefix="$scenes/artifacts/" \
+  "$scenes/corpus" "$scenes/seed" 2>&1 | tee "$scenes/fuzz.log" | grep -E "^#[0-9]+: cov|INFO: fuzzed|crash" || true
+set -e
+found=$(find "$scenes/artifacts" -type f | wc -l)
+runs=$(grep -o '#[0-9]*: cov' "$scenes/fuzz.log" | tail -1 | tr -dc 0-9)
+echo "scene fuzzing: ${runs:-0} executions, $found crashing or hanging inputs (in $scenes/artifacts)"
+if [[ $found -ne 0 ]]; then
+  exit 1
+fi

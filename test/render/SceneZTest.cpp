@@ -1,0 +1,222 @@
+//===- SceneZTest.cpp - a scene file against its reference image ----------===//
+//
+//   luisa-scene-ztest SCENE [-D name=value]... [--device NAME]
+//       [--reference REF.exr [--variance VAR.exr]]
+//       [--mitsuba PYTHON --script mitsuba_reference.py --cache DIR]
+//
+// The Z-test harness of the renderer: renders SCENE (with Mitsuba's sample
+// budget, 2e6 samples over the image) and compares it with a reference and
+// its per-sample variance as Mitsuba's own render tests do (statistics.h:
+// per-pixel z in XYZ, Šidák-corrected significance 0.01, 99.75 % of the pixel
+// channels must pass), plus a test of the image mean per channel, and
+// reports the power of both tests. The reference is the scene's own in
+// Mitsuba's test layout (refs/<name>_ref_rgb.exr and _var.exr beside the
+// scene), else one rendered by Mitsuba 3 (cached by scene and parameters),
+// else the test is skipped.
+//
+// Exit status: 0 passed, 1 failed, 77 skipped (a plugin the scene uses does
+// not exist yet, or no reference can be had), with a line saying why.
+//
+//===----------------------------------------------------------------------===//
+
+#include "support/statistics.h"
+
+#include <luisa/render/image_io.h>
+#include <luisa/render/pipeline.h>
+#include <luisa/runtime.h>
+
+#include <CLI/CLI.hpp>
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <sstream>
+
+using namespace luisa;
+using namespace luisa::compute;
+using namespace luisa::render;
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr int skipped = 77;
+
+/// Whether a scene error means "not implemented yet" rather than "wrong".
+bool is_missing_feature(const SceneError &e) {
+  const std::string &m = e.message();
+  return (m.starts_with("unknown ") && m.find(" plugin '") != std::string::npos) ||
+         m.find("not implemented") != std::string::npos;
+}
+
+/// Mitsuba's layout: tests/scenes/<group>/<name>_<integrator>.xml has
+/// refs/<name>_ref_rgb.exr and refs/<name>_ref_rgb_var.exr.
+std::pair<fs::path, fs::path> own_reference(const fs::path &scene) {
+  std::string stem = scene.stem().string();
+  size_t underscore = stem.rfind('_');
+  if (underscore == std::string::npos)
+    return {};
+  fs::path refs = scene.parent_path() / "refs";
+  fs::path mean = refs / (stem.substr(0, underscore) + "_ref_rgb.exr");
+  fs::path variance = refs / (stem.substr(0, underscore) + "_ref_rgb_var.exr");
+  if (fs::exists(mean) && fs::exists(variance))
+    return {mean, variance};
+  return {};
+}
+
+std::string quote(const std::string &s) { return "'" + s + "'"; }
+
+/// A key for the cached Mitsuba reference: the scene's XML files and the
+/// parameters (FNV-1a).
+std::string cache_key(const SceneDescription &description, const std::vector<std::string> &defines,
+                      uint32_t spp) {
+  uint64_t h = 1469598103934665603ull;
+  auto mix = [&](std::string_view s) {
+    for (unsigned char c : s) {
+      h ^= c;
+      h *= 1099511628211ull;
+    }
+  };
+  for (const fs::path &file : description.files) {
+    std::ifstream in{file, std::ios::binary};
+    std::stringstream text;
+    text << in.rdbuf();
+    mix(text.str());
+  }
+  for (const std::string &d : defines)
+    mix(d);
+  mix(std::to_string(spp));
+  char s[32];
+  std::snprintf(s, sizeof s, "%016llx", static_cast<unsigned long long>(h));
+  return s;
+}
+
+} // namespace
+
+int main(int argc, char *argv[]) {
+  CLI::App app{"Compares a scene's render with its reference (Mitsuba's Z-test)."};
+  std::string scene_file, device_name = "cpu", reference, variance, python, script, cache;
+  std::vector<std::string> defines;
+  double budget = 2e6;
+  uint32_t reference_spp = 4096;
+  app.add_option("scene", scene_file)->required();
+  app.add_option("-D", defines, "name=value scene parameters");
+  app.add_option("--device", device_name);
+  app.add_option("--reference", reference, "reference mean (EXR)");
+  app.add_option("--variance", variance, "reference per-sample variance (EXR)");
+  app.add_option("--mitsuba", python, "a Python that can import mitsuba");
+  app.add_option("--script", script, "mitsuba_reference.py");
+  app.add_option("--cache", cache, "where Mitsuba references are kept");
+  app.add_option("--budget", budget, "samples over the whole image (Mitsuba: 2e6)");
+  app.add_option("--reference-spp", reference_spp, "samples per pixel of a Mitsuba reference");
+  CLI11_PARSE(app, argc, argv);
+
+  std::vector<SceneParameter> parameters;
+  for (const std::string &d : defines) {
+    size_t eq = d.find('=');
+    if (eq == std::string::npos) {
+      std::fprintf(stderr, "-D %s: expected name=value\n", d.c_str());
+      return 1;
+    }
+    parameters.emplace_back(d.substr(0, eq), d.substr(eq + 1));
+  }
+  std::unique_ptr<Scene> scene;
+  try {
+    scene = Scene::load(scene_file, parameters);
+  } catch (const SceneError &e) {
+    if (is_missing_feature(e)) {
+      std::printf("SKIPPED: %s needs what is not implemented yet: %s\n", scene_file.c_str(), e.what());
+      return skipped;
+    }
+    std::printf("%s\n", e.what());
+    return 1;
+  }
+  const Film *film = scene->camera()->film();
+  uint2 size = film->crop_size();
+  uint32_t spp = static_cast<uint32_t>(std::max(1.0, budget / (double(size.x) * size.y)));
+
+  // The reference.
+  std::string origin;
+  if (reference.empty()) {
+    auto [mean, var] = own_reference(scene_file);
+    if (!mean.empty()) {
+      reference = mean.string();
+      variance = var.string();
+      origin = "Mitsuba's reference " + mean.filename().string();
+    }
+  }
+  if (reference.empty()) {
+    if (python.empty() || script.empty() || cache.empty() ||
+        std::system((quote(python) + " -c 'import mitsuba' > /dev/null 2>&1").c_str()) != 0) {
+      std::printf("SKIPPED: %s has no reference image and Mitsuba 3 is not available to render "
+                  "one (scripts/mitsuba-venv.sh installs it from PyPI)\n",
+                  scene_file.c_str());
+      return skipped;
+    }
+    fs::create_directories(cache);
+    fs::path file = fs::path(cache) / (fs::path(scene_file).stem().string() + "-" +
+                                       cache_key(scene->description(), defines, reference_spp) +
+                                       ".exr");
+    if (!fs::exists(file)) {
+      std::string command = quote(python) + " " + quote(script) + " " + quote(scene_file) + " " +
+                            quote(file.string() + ".tmp.exr") + " --spp " +
+                            std::to_string(reference_spp);
+      for (const std::string &d : defines)
+        command += " -D " + quote(d);
+      command += " > " + quote(file.string() + ".log") + " 2>&1";
+      if (std::system(command.c_str()) != 0) {
+        std::printf("Mitsuba could not render the reference; see %s.log\n", file.c_str());
+        return 1;
+      }
+      fs::rename(file.string() + ".tmp.exr", file);
+    }
+    reference = file.string();
+    origin = "a Mitsuba 3 reference at " + std::to_string(reference_spp) + " spp (" +
+             file.filename().string() + ")";
+  }
+
+  try {
+    test::ImageStats ref = test::load_stats(reference, variance, 0);
+    if (ref.size.x != size.x || ref.size.y != size.y) {
+      std::printf("the reference is %ux%u, the scene renders %ux%u\n", ref.size.x, ref.size.y,
+                  size.x, size.y);
+      return 1;
+    }
+    Context context{argv[0]};
+    Device device = context.create_device(device_name);
+    Stream stream = device.create_stream();
+    RenderOptions options;
+    options.spp = spp;
+    options.moments = true;
+    Pipeline pipeline{device, *scene, options};
+    RenderResult result = pipeline.render(stream);
+    test::ImageStats ours;
+    ours.size = result.resolution;
+    ours.spp = result.spp;
+    ours.mean = result.rgb();
+    ours.variance = result.rgb_variance();
+    test::PixelTest pixels = test::mitsuba_pixel_test(ours, ref);
+    test::MeanTest means = test::image_mean_test(ours, ref);
+    test::Power pixel_power = test::measure_power(ours, ref, [](const auto &a, const auto &b) {
+      return test::mitsuba_pixel_test(a, b).passed;
+    });
+    test::Power mean_power = test::measure_power(ours, ref, [](const auto &a, const auto &b) {
+      return test::image_mean_test(a, b).passed;
+    });
+    std::printf("%s on %s: %ux%u, %u spp in %.2f s, against %s\n", scene_file.c_str(),
+                device_name.c_str(), size.x, size.y, result.spp, result.seconds, origin.c_str());
+    std::printf("  per-pixel test: %s\n    %s\n", pixels.summary().c_str(),
+                pixel_power.summary().c_str());
+    std::printf("  image mean test: %s\n    %s\n", means.summary().c_str(),
+                mean_power.summary().c_str());
+    std::printf("  non-finite samples: %llu\n",
+                static_cast<unsigned long long>(result.nonfinite_samples));
+    bool passed = pixels.passed && means.passed && result.nonfinite_samples == 0;
+    std::printf("%s\n", passed ? "PASSED" : "FAILED");
+    return passed ? 0 : 1;
+  } catch (const std::exception &e) {
+    std::printf("%s\n", e.what());
+    return 1;
+  }
+}

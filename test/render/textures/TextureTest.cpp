@@ -1,0 +1,152 @@
+//===- TextureTest.cpp - bitmap and checkerboard textures ------------------------===//
+//
+// Textures seen through the `aov` integrator's albedo (the diffuse BSDF's
+// reflectance) of a rectangle filling an orthographic view, each pixel
+// inside one texel: the values are exact. The UV orientation, the sRGB
+// decoding and `raw` match Mitsuba 3 (checked against it once by rendering
+// the same scenes; (u, v) = (0, 0) is the image's top left, and the OBJ
+// loader flips v).
+//
+//===----------------------------------------------------------------------===//
+
+#include "support/render_support.h"
+
+#include <luisa/render/image_io.h>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <unistd.h>
+
+using namespace luisa;
+using namespace luisa::render;
+using namespace luisa::render::test;
+
+namespace {
+
+constexpr uint32_t texture_width = 16, texture_height = 8, view = 32;
+
+/// An 8-bit texel value (what the PNG holds) of texel (x, y).
+float3 texel(uint32_t x, uint32_t y) {
+  return float3{x * 16.f / 255.f, y * 32.f / 255.f, x < texture_width / 2 ? 0.f : 1.f};
+}
+
+float srgb_to_linear(float v) {
+  return v <= 0.04045f ? v / 12.92f : std::pow((v + 0.055f) / 1.055f, 2.4f);
+}
+
+std::string scene_with(const std::string &texture, const std::string &shape) {
+  return R"(<scene version="3.0.0">
+  <integrator type="aov"><string name="aovs" value="albedo:albedo"/></integrator>
+  <sensor type="orthographic">
+    <transform name="to_world"><lookat origin="0, 0, -5" target="0, 0, 0" up="0, 1, 0"/></transform>
+    <sampler type="independent"><integer name="sample_count" value="4"/></sampler>
+    <film type="hdrfilm"><integer name="width" value="32"/><integer name="height" value="32"/>
+      <rfilter type="box"/></film>
+  </sensor>
+  )" + shape + R"(
+    <transform name="to_world"><rotate y="1" angle="180"/></transform>
+    <bsdf type="diffuse">)" + texture + R"(</bsdf>
+  </shape>
+</scene>)";
+}
+
+class TextureTest : public ::testing::Test {
+protected:
+  void SetUp() override {
+    _dir = std::filesystem::temp_directory_path() / ("luisa-textures-" + std::to_string(::getpid()));
+    std::filesystem::create_directories(_dir);
+    // save_png encodes linear values to sRGB: give it the decoded texels so
+    // that the file holds exactly texel().
+    std::vector<float4> pixels;
+    for (uint32_t y = 0; y < texture_height; ++y)
+      for (uint32_t x = 0; x < texture_width; ++x) {
+        float3 t = texel(x, y);
+        pixels.push_back(float4{srgb_to_linear(t.x), srgb_to_linear(t.y), srgb_to_linear(t.z), 1.f});
+      }
+    save_png(_dir / "texels.png", uint2{texture_width, texture_height}, pixels);
+    std::ofstream{_dir / "quad.obj"} << "v -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\n"
+                                        "vt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nf 1/1 2/2 3/3 4/4\n";
+  }
+  void TearDown() override { std::filesystem::remove_all(_dir); }
+
+  std::vector<float> albedo(const std::string &texture, const std::string &shape) {
+    std::unique_ptr<Scene> scene = Scene::load_string(scene_with(texture, shape), "t.xml", _dir);
+    RenderResult result = render_scene(cpu(), *scene);
+    EXPECT_EQ(result.channels.front(), "albedo.R");
+    return result.pixels;
+  }
+  std::filesystem::path _dir;
+};
+
+const char *rectangle = R"(<shape type="rectangle">)";
+
+} // namespace
+
+TEST_F(TextureTest, BitmapsAreDecodedFromSrgbAndOrientedAsInMitsuba) {
+  // The rectangle's (u, v) is (0, 0) at its (-1, -1) corner: the image's
+  // bottom row shows the texture's top. The OBJ quad has the same vt, which
+  // obj's flip_tex_coords (default true) turns upright.
+  for (const char *shape : {rectangle, R"(<shape type="obj"><string name="filename" value="quad.obj"/>)"}) {
+    bool flipped = shape != rectangle;
+    std::vector<float> pixels = albedo(R"(<texture name="reflectance" type="bitmap">
+        <string name="filename" value="texels.png"/><string name="filter_type" value="nearest"/></texture>)",
+                                       shape);
+    for (uint32_t py = 0; py < view; ++py)
+      for (uint32_t px = 0; px < view; ++px) {
+        // Film position f: u = fx, v = 1 - fy; texel row v * height from the top.
+        uint32_t tx = px * texture_width / view, ty = texture_height - 1 - py * texture_height / view;
+        if (flipped)
+          ty = py * texture_height / view;
+        float3 expected = texel(tx, ty);
+        for (int c = 0; c < 3; ++c)
+          ASSERT_NEAR(pixels[(py * view + px) * 3 + c], srgb_to_linear(expected[c]), 1e-6)
+              << shape << " pixel " << px << ", " << py << " channel " << c;
+      }
+  }
+}
+
+TEST_F(TextureTest, RawBitmapsKeepTheirValues) {
+  std::vector<float> pixels = albedo(R"(<texture name="reflectance" type="bitmap">
+      <string name="filename" value="texels.png"/><string name="filter_type" value="nearest"/>
+      <boolean name="raw" value="true"/></texture>)",
+                                     rectangle);
+  float3 expected = texel(0, texture_height - 1);
+  for (int c = 0; c < 3; ++c)
+    EXPECT_NEAR(pixels[c], expected[c], 1e-6);
+}
+
+TEST_F(TextureTest, UvTransformsRepeatTheBitmap) {
+  // to_uv scales by 2: the left half of the view shows the whole texture.
+  std::vector<float> pixels = albedo(R"(<texture name="reflectance" type="bitmap">
+      <string name="filename" value="texels.png"/><string name="filter_type" value="nearest"/>
+      <transform name="to_uv"><scale x="2" y="2"/></transform></texture>)",
+                                     rectangle);
+  // Repeating: the view's halves are alike in both directions, and the top
+  // left quarter is the whole texture at half the scale.
+  for (uint32_t py = 0; py < view / 2; ++py)
+    for (uint32_t px = 0; px < view / 2; ++px)
+      for (int c = 0; c < 3; ++c) {
+        float v = pixels[(py * view + px) * 3 + c];
+        ASSERT_EQ(v, pixels[(py * view + px + view / 2) * 3 + c]);
+        ASSERT_EQ(v, pixels[((py + view / 2) * view + px) * 3 + c]);
+        uint32_t tx = px * texture_width / (view / 2), ty = texture_height - 1 - py * texture_height / (view / 2);
+        ASSERT_NEAR(v, srgb_to_linear(texel(tx, ty)[c]), 1e-6);
+      }
+}
+
+TEST_F(TextureTest, CheckerboardsAlternateTheirColours) {
+  std::vector<float> pixels = albedo(R"(<texture name="reflectance" type="checkerboard">
+      <rgb name="color0" value="0.8"/><rgb name="color1" value="0.1"/>
+      <transform name="to_uv"><scale x="2" y="2"/></transform></texture>)",
+                                     rectangle);
+  // uv = 2 (fx, 1 - fy): four squares per axis over the view.
+  for (uint32_t py = 2; py < view; py += 4)
+    for (uint32_t px = 2; px < view; px += 4) {
+      double u = 2.0 * (px + 0.5) / view, v = 2.0 * (1.0 - (py + 0.5) / view);
+      bool a = u - std::floor(u) > 0.5, b = v - std::floor(v) > 0.5;
+      EXPECT_NEAR(pixels[(py * view + px) * 3], a == b ? 0.8f : 0.1f, 1e-6) << px << ", " << py;
+    }
+}
