@@ -14,11 +14,11 @@ packages=(
   # OpenCL.
   ocl-icd-opencl-dev opencl-headers pocl-opencl-icd clinfo
   # Ray tracing and images.
-  libembree-dev libopenexr-dev libstb-dev
+  libembree-dev libopenexr-dev libopenimageio-dev libstb-dev
   # Libraries the layers use instead of hand-written code.
   nlohmann-json3-dev libpugixml-dev libtinyobjloader-dev libtbb-dev libcli11-dev libfmt-dev
   zlib1g-dev
-  libboost-context-dev
+  libboost-context-dev libboost-dev
   # Tests and benchmarks.
   libgtest-dev libbenchmark-dev
   # The independent references of the render tests: Cycles, Embree's path tracer.

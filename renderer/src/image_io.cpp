@@ -1,4 +1,4 @@
-//===- image_io.cpp - EXR through OpenEXR, PNG through stb ---------------===//
+//===- image_io.cpp - images read by OpenImageIO, written by OpenEXR and stb ===//
 
 #include "luisa/render/image_io.h"
 
@@ -7,7 +7,7 @@
 #include <ImfHeader.h>
 #include <ImfInputFile.h>
 #include <ImfOutputFile.h>
-#include <stb_image.h>
+#include <OpenImageIO/imageio.h>
 #include <stb_image_write.h>
 
 #include <algorithm>
@@ -87,95 +87,36 @@ int ImageData::channel(std::string_view name) const noexcept {
   return -1;
 }
 
-namespace {
-
-/// EXR channels in the conventional order: R, G, B, A first, then the rest
-/// as the file lists them (alphabetically).
-std::vector<std::string> ordered_channels(const Imf::ChannelList &list) {
-  std::vector<std::string> names, ordered;
-  for (auto it = list.begin(); it != list.end(); ++it)
-    names.emplace_back(it.name());
-  for (const char *first : {"R", "G", "B", "A", "Y"})
-    if (std::find(names.begin(), names.end(), first) != names.end())
-      ordered.emplace_back(first);
-  for (const std::string &n : names)
-    if (std::find(ordered.begin(), ordered.end(), n) == ordered.end())
-      ordered.push_back(n);
-  return ordered;
-}
-
-ImageData load_exr_image(const std::filesystem::path &path) {
-  Imf::InputFile file(path.c_str());
-  Imath::Box2i window = file.header().dataWindow();
-  int width = window.max.x - window.min.x + 1, height = window.max.y - window.min.y + 1;
-  if (width <= 0 || height <= 0 || size_t(width) * height > (size_t(1) << 30))
-    throw std::runtime_error("bad data window");
-  ImageData image;
-  image.size = uint2{uint(width), uint(height)};
-  image.channels = ordered_channels(file.header().channels());
-  size_t c = image.channels.size();
-  if (c == 0)
-    throw std::runtime_error("the file has no channels");
-  image.pixels.assign(size_t(width) * height * c, 0.f);
-  Imf::FrameBuffer frame;
-  char *base = reinterpret_cast<char *>(image.pixels.data()) -
-               (window.min.x + ptrdiff_t(window.min.y) * width) * ptrdiff_t(c * sizeof(float));
-  for (size_t k = 0; k < c; ++k)
-    frame.insert(image.channels[k].c_str(),
-                 Imf::Slice(Imf::FLOAT, base + k * sizeof(float), c * sizeof(float),
-                            c * sizeof(float) * width));
-  file.setFrameBuffer(frame);
-  file.readPixels(window.min.y, window.max.y);
-  return image;
-}
-
-} // namespace
-
 ImageData load_image(const std::filesystem::path &path) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec))
     throw std::runtime_error(path.string() + ": no such image file");
-  std::string extension = path.extension().string();
-  std::transform(extension.begin(), extension.end(), extension.begin(),
-                 [](unsigned char c) { return std::tolower(c); });
-  if (extension == ".exr") {
-    try {
-      return load_exr_image(path);
-    } catch (const std::exception &e) {
-      throw std::runtime_error(path.string() + ": cannot read the EXR image: " + e.what());
-    }
-  }
-  int width = 0, height = 0, channels = 0;
+  std::unique_ptr<OIIO::ImageInput> input = OIIO::ImageInput::open(path.string());
+  if (!input)
+    throw std::runtime_error(path.string() + ": cannot read the image: " + OIIO::geterror());
+  const OIIO::ImageSpec &spec = input->spec();
+  if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0 || spec.depth > 1 ||
+      size_t(spec.width) * spec.height * spec.nchannels > (size_t(1) << 31))
+    throw std::runtime_error(path.string() + ": unsupported image size or channel count");
   ImageData image;
-  if (stbi_is_hdr(path.c_str())) {
-    float *data = stbi_loadf(path.c_str(), &width, &height, &channels, 0);
-    if (!data)
-      throw std::runtime_error(path.string() + ": cannot read the image: " + stbi_failure_reason());
-    image.pixels.assign(data, data + size_t(width) * height * channels);
-    stbi_image_free(data);
-  } else if (stbi_is_16_bit(path.c_str())) {
-    stbi_us *data = stbi_load_16(path.c_str(), &width, &height, &channels, 0);
-    if (!data)
-      throw std::runtime_error(path.string() + ": cannot read the image: " + stbi_failure_reason());
-    image.pixels.resize(size_t(width) * height * channels);
-    for (size_t i = 0; i < image.pixels.size(); ++i)
-      image.pixels[i] = data[i] / 65535.f;
-    stbi_image_free(data);
-    image.srgb = true;
-  } else {
-    stbi_uc *data = stbi_load(path.c_str(), &width, &height, &channels, 0);
-    if (!data)
-      throw std::runtime_error(path.string() + ": cannot read the image: " + stbi_failure_reason());
-    image.pixels.resize(size_t(width) * height * channels);
-    for (size_t i = 0; i < image.pixels.size(); ++i)
-      image.pixels[i] = data[i] / 255.f;
-    stbi_image_free(data);
-    image.srgb = true;
-  }
-  image.size = uint2{uint(width), uint(height)};
-  static const char *names[4][4] = {{"Y"}, {"Y", "A"}, {"R", "G", "B"}, {"R", "G", "B", "A"}};
-  for (int k = 0; k < channels; ++k)
-    image.channels.emplace_back(names[channels - 1][k]);
+  image.size = uint2{uint(spec.width), uint(spec.height)};
+  for (int c = 0; c < spec.nchannels; ++c)
+    image.channels.push_back(spec.channel_name(c));
+  // Integer images (PNG, JPEG, 8- and 16-bit TIFF ...) are sRGB-encoded
+  // unless the file says otherwise; float images are linear.
+  bool integer = spec.format.basetype != OIIO::TypeDesc::FLOAT &&
+                 spec.format.basetype != OIIO::TypeDesc::HALF &&
+                 spec.format.basetype != OIIO::TypeDesc::DOUBLE;
+  std::string colorspace = spec.get_string_attribute("oiio:ColorSpace");
+  image.srgb = integer && colorspace != "Linear" && colorspace != "linear";
+  image.pixels.resize(size_t(spec.width) * spec.height * spec.nchannels);
+  // The data window's origin is the image's top left, as ours.
+  if (!input->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::FLOAT, image.pixels.data()))
+    throw std::runtime_error(path.string() + ": cannot read the image: " + input->geterror());
+  input->close();
+  // Conventional single- and two-channel names.
+  if (image.channels.size() <= 2 && image.channel("R") < 0 && image.channel("Y") < 0)
+    image.channels[0] = "Y";
   return image;
 }
 

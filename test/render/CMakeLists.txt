@@ -12,15 +12,13 @@ target_compile_definitions(luisa-render-test-support PUBLIC LUISA_SOURCE_DIR="${
 target_link_libraries(luisa-render-test-support PUBLIC LuisaRender PRIVATE luisa_compile_options)
 
 # The unit tests, one folder per plugin kind as in renderer/src.
-add_executable(luisa-render-tests
-  base/SceneFileTest.cpp
-  cameras/CameraTest.cpp
-  films/FilterTest.cpp
-  integrators/AovTest.cpp
-  integrators/PathTest.cpp
-  samplers/SamplerTest.cpp
-  textures/TextureTest.cpp
-  shapes/AnalyticShapeTest.cpp)
+file(GLOB LUISA_RENDER_TEST_SOURCES CONFIGURE_DEPENDS
+     ${CMAKE_CURRENT_SOURCE_DIR}/base/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/cameras/*.cpp
+     ${CMAKE_CURRENT_SOURCE_DIR}/films/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/integrators/*.cpp
+     ${CMAKE_CURRENT_SOURCE_DIR}/lights/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/materials/*.cpp
+     ${CMAKE_CURRENT_SOURCE_DIR}/samplers/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/shapes/*.cpp
+     ${CMAKE_CURRENT_SOURCE_DIR}/textures/*.cpp)
+add_executable(luisa-render-tests ${LUISA_RENDER_TEST_SOURCES})
 target_link_libraries(luisa-render-tests PRIVATE luisa-render-test-support luisa_compile_options
   GTest::gtest_main)
 gtest_discover_tests(luisa-render-tests PROPERTIES LABELS render
@@ -60,6 +58,13 @@ if(EXISTS ${LUISA_SHARED_DATA}/mitsuba)
     elseif(scene MATCHES "scenes/matpreview/")
       set(defines -D width=64 -D height=48)
     endif()
+    # The shipped reference of test_constant is tinted (its background is
+    # 1.00108, 0.99971, 0.99970 where the constant emitter's radiance is 1,
+    # which Mitsuba 3.9.1 renders exactly): the image mean test sees the
+    # 0.1 % at z = -11. Mitsuba 3 renders that one afresh.
+    if(scene MATCHES "bsdf_spheres/test_constant_path")
+      list(APPEND defines --render-reference)
+    endif()
     add_test(NAME render.mitsuba.${name}
       COMMAND luisa-scene-ztest ${LUISA_SHARED_DATA}/mitsuba/${scene} ${defines}
               --mitsuba ${LUISA_MITSUBA_VENV}/bin/python
@@ -67,7 +72,48 @@ if(EXISTS ${LUISA_SHARED_DATA}/mitsuba)
               --cache ${CMAKE_BINARY_DIR}/mitsuba-references)
     set_tests_properties(render.mitsuba.${name} PROPERTIES LABELS render SKIP_RETURN_CODE 77
       FIXTURES_REQUIRED mitsuba ENVIRONMENT "${LUISA_ZTEST_ENVIRONMENT}")
+    # One scene on opencl too. (On vulkan = lavapipe the luminaire's own
+    # pixels come out 0.1-0.5 % dark and fail the per-pixel test, 12253 of
+    # 12288 passing where 12257 must: paths diverge from the cpu's from the
+    # fourth bounce on there while opencl's stay bit-identical; under
+    # investigation, docs/renderer.md.)
+    if(scene STREQUAL "scenes/cbox/cbox-rgb.xml")
+      foreach(backend opencl)
+        add_test(NAME render.mitsuba.${name}.${backend}
+          COMMAND luisa-scene-ztest ${LUISA_SHARED_DATA}/mitsuba/${scene} ${defines} --device ${backend}
+                  --mitsuba ${LUISA_MITSUBA_VENV}/bin/python
+                  --script ${CMAKE_CURRENT_SOURCE_DIR}/mitsuba_reference.py
+                  --cache ${CMAKE_BINARY_DIR}/mitsuba-references)
+        set_tests_properties(render.mitsuba.${name}.${backend} PROPERTIES LABELS render
+          SKIP_RETURN_CODE 77 FIXTURES_REQUIRED mitsuba
+          ENVIRONMENT "${LUISA_ZTEST_ENVIRONMENT};POCL_CACHE_DIR=${CMAKE_BINARY_DIR}/pocl-cache;MESA_SHADER_CACHE_DIR=${CMAKE_BINARY_DIR}/mesa-cache;XDG_RUNTIME_DIR=${CMAKE_BINARY_DIR}")
+      endforeach()
+    endif()
   endforeach()
+  # Scenes of our own (test/render/scenes) against Mitsuba 3: the environment
+  # emitters (their maps come from the shared data).
+  function(luisa_own_scene_ztest name scene)
+    cmake_parse_arguments(ARG "" "DEVICE" "DEFINES" ${ARGN})
+    set(device_args)
+    set(environment "${LUISA_ZTEST_ENVIRONMENT}")
+    if(ARG_DEVICE)
+      set(device_args --device ${ARG_DEVICE})
+      set(environment "${LUISA_ZTEST_ENVIRONMENT};POCL_CACHE_DIR=${CMAKE_BINARY_DIR}/pocl-cache;MESA_SHADER_CACHE_DIR=${CMAKE_BINARY_DIR}/mesa-cache;XDG_RUNTIME_DIR=${CMAKE_BINARY_DIR}")
+    endif()
+    add_test(NAME render.mitsuba.own.${name}
+      COMMAND luisa-scene-ztest ${CMAKE_CURRENT_SOURCE_DIR}/scenes/${scene} ${ARG_DEFINES} ${device_args}
+              --mitsuba ${LUISA_MITSUBA_VENV}/bin/python
+              --script ${CMAKE_CURRENT_SOURCE_DIR}/mitsuba_reference.py
+              --cache ${CMAKE_BINARY_DIR}/mitsuba-references)
+    set_tests_properties(render.mitsuba.own.${name} PROPERTIES LABELS render SKIP_RETURN_CODE 77
+      FIXTURES_REQUIRED mitsuba ENVIRONMENT "${environment}")
+  endfunction()
+  luisa_own_scene_ztest(envmap_spheres envmap_spheres.xml)
+  luisa_own_scene_ztest(envmap_spheres.opencl envmap_spheres.xml DEVICE opencl)
+  luisa_own_scene_ztest(envmap_spheres.vulkan envmap_spheres.xml DEVICE vulkan)
+  luisa_own_scene_ztest(envmap_spheres.hide_emitters envmap_spheres.xml DEFINES -D hide=true)
+  luisa_own_scene_ztest(envmap_spheres.direct envmap_spheres.xml DEFINES -D integrator=direct)
+  luisa_own_scene_ztest(envmap_spheres.constant envmap_spheres.xml DEFINES -D emitter=constant)
 else()
   add_test(NAME render.mitsuba.shared-data-absent
     COMMAND ${CMAKE_COMMAND} -E echo "SKIPPED: ${LUISA_SHARED_DATA}/mitsuba is absent")

@@ -33,6 +33,7 @@
 #include <fstream>
 #include <functional>
 #include <sstream>
+#include <unistd.h>
 
 using namespace luisa;
 using namespace luisa::compute;
@@ -110,6 +111,9 @@ int main(int argc, char *argv[]) {
   app.add_option("--cache", cache, "where Mitsuba references are kept");
   app.add_option("--budget", budget, "samples over the whole image (Mitsuba: 2e6)");
   app.add_option("--reference-spp", reference_spp, "samples per pixel of a Mitsuba reference");
+  bool render_reference = false;
+  app.add_flag("--render-reference", render_reference,
+               "render the reference with Mitsuba 3 even where the scene ships one");
   CLI11_PARSE(app, argc, argv);
 
   std::vector<SceneParameter> parameters;
@@ -138,7 +142,7 @@ int main(int argc, char *argv[]) {
 
   // The reference.
   std::string origin;
-  if (reference.empty()) {
+  if (reference.empty() && !render_reference) {
     auto [mean, var] = own_reference(scene_file);
     if (!mean.empty()) {
       reference = mean.string();
@@ -159,17 +163,19 @@ int main(int argc, char *argv[]) {
                                        cache_key(scene->description(), defines, reference_spp) +
                                        ".exr");
     if (!fs::exists(file)) {
+      // Tests running at once may both render it: each writes its own file
+      // and renames it into place (atomic).
+      std::string tmp = file.string() + "." + std::to_string(::getpid()) + ".exr";
       std::string command = quote(python) + " " + quote(script) + " " + quote(scene_file) + " " +
-                            quote(file.string() + ".tmp.exr") + " --spp " +
-                            std::to_string(reference_spp);
+                            quote(tmp) + " --spp " + std::to_string(reference_spp);
       for (const std::string &d : defines)
         command += " -D " + quote(d);
-      command += " > " + quote(file.string() + ".log") + " 2>&1";
+      command += " > " + quote(tmp + ".log") + " 2>&1";
       if (std::system(command.c_str()) != 0) {
-        std::printf("Mitsuba could not render the reference; see %s.log\n", file.c_str());
+        std::printf("Mitsuba could not render the reference; see %s.log\n", tmp.c_str());
         return 1;
       }
-      fs::rename(file.string() + ".tmp.exr", file);
+      fs::rename(tmp, file);
     }
     reference = file.string();
     origin = "a Mitsuba 3 reference at " + std::to_string(reference_spp) + " spp (" +
@@ -184,7 +190,14 @@ int main(int argc, char *argv[]) {
       return 1;
     }
     Context context{argv[0]};
-    Device device = context.create_device(device_name);
+    std::unique_ptr<Device> device_holder;
+    try {
+      device_holder = std::make_unique<Device>(context.create_device(device_name));
+    } catch (const std::exception &e) {
+      std::printf("SKIPPED: backend %s: %s\n", device_name.c_str(), e.what());
+      return skipped;
+    }
+    Device &device = *device_holder;
     Stream stream = device.create_stream();
     RenderOptions options;
     options.spp = spp;

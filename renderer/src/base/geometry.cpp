@@ -29,15 +29,20 @@ Float3 transform_point(Expr<float4x4> m, Expr<float3> p) {
 
 Float3 transform_normal(Expr<float3x3> m, Expr<float3> n) { return normalize(m * n); }
 
-/// Orients the interaction's normals as its flags say.
+Float3 transform_vector(Expr<float4x4> m, Expr<float3> v) { return (m * make_float4(v, 0.f)).xyz(); }
+
+/// Orients the interaction's normals as its flags say; the shading frame's
+/// s is dp_du made orthogonal to the shading normal, as Mitsuba's.
 void finish_normals(const Var<InstanceRecord> &record, SurfaceInteraction &it, Float3 ng,
-                    Float3 ns) {
+                    Float3 ns, Float3 dp_du, Float3 dp_dv) {
   $if ((record.flags & instance_flags::FLIP_NORMALS) != 0u) {
     ng = -ng;
     ns = -ns;
   };
   it.ng = ng;
-  it.shading = Frame::from_normal(ns);
+  it.dp_du = dp_du;
+  it.dp_dv = dp_dv;
+  it.shading = Frame::from_normal_and_tangent(ns, dp_du);
 }
 
 /// A point of a mesh instance at barycentrics (b1, b2) of a triangle: world
@@ -47,6 +52,7 @@ void finish_normals(const Var<InstanceRecord> &record, SurfaceInteraction &it, F
 struct MeshPoint {
   Float3 p, ng, ns;
   Float2 uv;
+  Float3 dp_du, dp_dv;
 };
 
 class MeshGeometry final : public GeometryModel {
@@ -58,7 +64,7 @@ public:
     MeshPoint m = evaluate(heap, record, hit.primitive, hit.barycentrics.x, hit.barycentrics.y);
     it.p = m.p;
     it.uv = m.uv;
-    finish_normals(record, it, m.ng, m.ns);
+    finish_normals(record, it, m.ng, m.ns, m.dp_du, m.dp_dv);
   }
 
   [[nodiscard]] ShapeSample sample(const compute::BindlessArray &heap,
@@ -111,9 +117,24 @@ private:
       $if (dot(world, world) > 1e-20f) { m.ns = normalize(world); };
     };
     m.uv = make_float2(b1, b2);
+    // Without UVs, a frame around the geometric normal (Mitsuba's
+    // coordinate_system); with them, the derivatives of the UV mapping.
+    Frame frame = Frame::from_normal(m.ng);
+    m.dp_du = frame.s;
+    m.dp_dv = frame.t;
     $if ((record.flags & instance_flags::HAS_UVS) != 0u) {
       auto uvs = heap->buffer<float2>(slot + mesh_slots::UVS);
-      m.uv = uvs.read(i0) * b0 + uvs.read(i1) * b1 + uvs.read(i2) * b2;
+      Float2 uv0 = uvs.read(i0), uv1 = uvs.read(i1), uv2 = uvs.read(i2);
+      m.uv = uv0 * b0 + uv1 * b1 + uv2 * b2;
+      Float2 duv10 = uv1 - uv0, duv20 = uv2 - uv0;
+      Float det = duv10.x * duv20.y - duv10.y * duv20.x;
+      $if (abs(det) > 1e-12f) {
+        Float3 dp10 = transform_vector(record.to_world, p1 - p0);
+        Float3 dp20 = transform_vector(record.to_world, p2 - p0);
+        Float inv = 1.f / det;
+        m.dp_du = (dp10 * duv20.y - dp20 * duv10.y) * inv;
+        m.dp_dv = (dp20 * duv10.x - dp10 * duv20.x) * inv;
+      };
     };
     return m;
   }
@@ -131,22 +152,36 @@ public:
                    SurfaceInteraction &it) const override {
     Float3 p_world = ray.origin + ray.direction * hit.t;
     Float3 p = transform_point(record.to_object, p_world);
-    Float3 n;
+    Float3 n, dp_du, dp_dv;
     if (_kind == GeometryKind::SPHERE) {
       p = p / length(p);
       n = p;
+      // u = phi / 2 pi, v = theta / pi (Mitsuba's sphere).
+      Float r = length(p.xy());
+      dp_du = make_float3(-p.y, p.x, 0.f) * (2.f * pi);
+      Float3 radial = ite(r > 1e-7f, make_float3(p.x, p.y, 0.f) / r, make_float3(1.f, 0.f, 0.f));
+      dp_dv = (radial * p.z - make_float3(0.f, 0.f, r)) * pi;
     } else if (_kind == GeometryKind::DISK) {
       p = make_float3(p.x, p.y, 0.f);
       n = make_float3(0.f, 0.f, 1.f);
+      // u = r, v = phi / 2 pi (Mitsuba's disk).
+      Float r = length(p.xy());
+      Float3 radial = ite(r > 1e-7f, p / r, make_float3(1.f, 0.f, 0.f));
+      dp_du = radial;
+      dp_dv = make_float3(-radial.y, radial.x, 0.f) * (2.f * pi * r);
     } else {
       Float r = length(p.xy());
       p = make_float3(p.x / r, p.y / r, p.z);
       n = make_float3(p.x, p.y, 0.f);
+      // u = phi / 2 pi, v = z (Mitsuba's cylinder).
+      dp_du = make_float3(-p.y, p.x, 0.f) * (2.f * pi);
+      dp_dv = make_float3(0.f, 0.f, 1.f);
     }
     it.p = transform_point(record.to_world, p);
     it.uv = hit.barycentrics;
     Float3 ng = transform_normal(record.normal_to_world, n);
-    finish_normals(record, it, ng, ng);
+    finish_normals(record, it, ng, ng, transform_vector(record.to_world, dp_du),
+                   transform_vector(record.to_world, dp_dv));
   }
 
   [[nodiscard]] ShapeSample sample(const compute::BindlessArray &, const Var<InstanceRecord> &record,

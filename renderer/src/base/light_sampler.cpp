@@ -1,4 +1,4 @@
-//===- light_sampler.cpp - choosing a light for next-event estimation ----===//
+//===- light_sampler.cpp - alias tables and the light samplers by name ---===//
 
 #include "luisa/render/base/light_sampler.h"
 #include "luisa/render/base/light.h"
@@ -48,70 +48,8 @@ AliasTable AliasTable::build(std::span<const double> weights) {
   return table;
 }
 
-namespace {
-
-class UniformLightSampler final : public LightSampler {
-public:
-  explicit UniformLightSampler(size_t count) : _count{static_cast<uint32_t>(count)} {}
-  [[nodiscard]] std::string name() const override { return "uniform"; }
-  [[nodiscard]] std::vector<float> probabilities() const override {
-    return std::vector<float>(_count, 1.f / float(_count));
-  }
-  [[nodiscard]] std::vector<uint32_t> encode() const override { return {}; }
-  void select(BufferView<uint>, Expr<float> u, UInt &light, Float &pmf) const override {
-    light = min(cast<uint>(u * float(_count)), _count - 1u);
-    pmf = 1.f / float(_count);
-  }
-  [[nodiscard]] Float pmf(BufferView<uint>, Expr<uint>) const override {
-    return Float{1.f / float(_count)};
-  }
-
-private:
-  uint32_t _count;
-};
-
-/// Lights in proportion to their power: an alias table of (threshold,
-/// alias, pmf) word triples.
-class PowerLightSampler final : public LightSampler {
-public:
-  explicit PowerLightSampler(std::span<const Light *const> lights) {
-    std::vector<double> power;
-    for (const Light *light : lights)
-      power.push_back(std::max(light->power(), 0.0));
-    double total = std::accumulate(power.begin(), power.end(), 0.0);
-    if (!(total > 0.0))
-      power.assign(power.size(), 1.0);
-    _table = AliasTable::build(power);
-  }
-  [[nodiscard]] std::string name() const override { return "power"; }
-  [[nodiscard]] std::vector<float> probabilities() const override { return _table.pmf; }
-  [[nodiscard]] std::vector<uint32_t> encode() const override {
-    std::vector<uint32_t> words;
-    for (size_t i = 0; i < _table.pmf.size(); ++i) {
-      words.push_back(std::bit_cast<uint32_t>(_table.threshold[i]));
-      words.push_back(_table.alias[i]);
-      words.push_back(std::bit_cast<uint32_t>(_table.pmf[i]));
-    }
-    return words;
-  }
-  void select(BufferView<uint> words, Expr<float> u, UInt &light, Float &pmf) const override {
-    uint32_t n = static_cast<uint32_t>(_table.pmf.size());
-    Float scaled = u * float(n);
-    UInt i = min(cast<uint>(scaled), n - 1u);
-    Float remainder = scaled - cast<float>(i);
-    Float threshold = as<float>(words->read(i * 3u));
-    light = ite(remainder < threshold, i, words->read(i * 3u + 1u));
-    pmf = as<float>(words->read(light * 3u + 2u));
-  }
-  [[nodiscard]] Float pmf(BufferView<uint> words, Expr<uint> light) const override {
-    return as<float>(words->read(light * 3u + 2u));
-  }
-
-private:
-  AliasTable _table;
-};
-
-} // namespace
+std::unique_ptr<LightSampler> make_uniform_light_sampler(std::span<const Light *const> lights);
+std::unique_ptr<LightSampler> make_power_light_sampler(std::span<const Light *const> lights);
 
 std::vector<std::string> LightSampler::names() { return {"power", "uniform"}; }
 
@@ -120,9 +58,9 @@ std::unique_ptr<LightSampler> LightSampler::create(std::string_view name,
   if (lights.empty())
     throw std::invalid_argument("a light sampler needs at least one light");
   if (name == "uniform")
-    return std::make_unique<UniformLightSampler>(lights.size());
+    return make_uniform_light_sampler(lights);
   if (name == "power")
-    return std::make_unique<PowerLightSampler>(lights);
+    return make_power_light_sampler(lights);
   throw std::invalid_argument("unknown light sampler '" + std::string(name) +
                               "' (valid: power, uniform)");
 }

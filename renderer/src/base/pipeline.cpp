@@ -29,6 +29,7 @@
 #include <cmath>
 #include <map>
 #include <numeric>
+#include <optional>
 #include <set>
 #include <stdexcept>
 
@@ -92,6 +93,49 @@ private:
   std::vector<std::string> _names;
 };
 
+/// The bounding sphere of the instances' bounding box, as Mitsuba's
+/// bbox().bounding_sphere() with its radius grown by (1 + RayEpsilon). The
+/// box holds every mesh vertex and the analytic shapes' exact extents: an
+/// affinely mapped unit sphere reaches |row i| of the linear part along axis
+/// i, a unit disk the length of the row's first two entries, and a
+/// cylinder's side lies within its two end disks.
+BoundingSphere bounding_sphere(const std::vector<ShapeInstance> &instances) {
+  constexpr double huge = std::numeric_limits<double>::infinity();
+  double3 lo{huge, huge, huge}, hi{-huge, -huge, -huge};
+  auto expand = [&](double3 p, double3 extent) {
+    lo = min(lo, p - extent);
+    hi = max(hi, p + extent);
+  };
+  for (const ShapeInstance &instance : instances) {
+    const Transform &t = instance.to_world;
+    double3 sphere, disk;
+    for (int i = 0; i < 3; ++i) {
+      disk[i] = std::sqrt(t(i, 0) * t(i, 0) + t(i, 1) * t(i, 1));
+      sphere[i] = std::sqrt(disk[i] * disk[i] + t(i, 2) * t(i, 2));
+    }
+    switch (instance.kind) {
+    case GeometryKind::MESH:
+      for (float3 p : instance.mesh->positions)
+        expand(t.apply_point(double3{p.x, p.y, p.z}), double3{0.0, 0.0, 0.0});
+      break;
+    case GeometryKind::SPHERE: expand(t.apply_point(double3{0.0, 0.0, 0.0}), sphere); break;
+    case GeometryKind::DISK: expand(t.apply_point(double3{0.0, 0.0, 0.0}), disk); break;
+    case GeometryKind::CYLINDER:
+      expand(t.apply_point(double3{0.0, 0.0, 0.0}), disk);
+      expand(t.apply_point(double3{0.0, 0.0, 1.0}), disk);
+      break;
+    }
+  }
+  BoundingSphere bounds;
+  if (!(lo.x <= hi.x && lo.y <= hi.y && lo.z <= hi.z)) {
+    bounds.radius = ray_epsilon;
+    return bounds;
+  }
+  bounds.center = (lo + hi) * 0.5;
+  bounds.radius = std::max<double>(ray_epsilon, length(hi - bounds.center) * (1.0 + ray_epsilon));
+  return bounds;
+}
+
 std::string join(const std::vector<std::string> &names) {
   std::string s;
   for (const std::string &n : names)
@@ -141,6 +185,7 @@ struct Pipeline::Impl final : public device::DeviceScene, public EncoderContext 
   std::vector<Buffer<Triangle>> triangles;
   std::vector<Buffer<float2>> uvs;
   std::vector<Buffer<uint>> alias_tables;
+  std::vector<Buffer<uint>> word_buffers; // EncoderContext::buffer_slot
   std::vector<Image<float>> images;
   uint32_t next_slot = 0;
   std::vector<Mesh> meshes;
@@ -161,12 +206,17 @@ struct Pipeline::Impl final : public device::DeviceScene, public EncoderContext 
   ModelTable<Light> light_models{"Light"};
   std::unique_ptr<LightSampler> light_sampler;
   bool non_delta_lights = false;
+  /// The environment emitter (at most one) and its index among the lights.
+  const Light *environment_light = nullptr;
+  uint32_t environment_index = ~0u, environment_offset = 0;
+  std::optional<BoundingSphere> bounds;
 
   // Encoding state.
   std::vector<uint32_t> words;
   std::map<const Texture *, uint32_t> texture_indices;
   std::vector<const Texture *> textures;
   std::map<const Light *, uint32_t> emitter_instances;
+  std::map<const Material *, uint32_t> material_indices;
 
   // Rendering.
   std::vector<std::string> channel_names; // the integrator's, then "A" with an rgba film
@@ -214,6 +264,23 @@ struct Pipeline::Impl final : public device::DeviceScene, public EncoderContext 
     images.push_back(std::move(texture));
     return slot;
   }
+  uint32_t buffer_slot(std::span<const uint32_t> data) override {
+    Buffer<uint> buffer = device.create_buffer<uint>(std::max<size_t>(data.size(), 1));
+    if (!data.empty()) {
+      Stream stream = device.create_stream();
+      stream << buffer.copy_from(data.data()) << synchronize();
+    }
+    uint32_t slot = next_slot++;
+    heap.emplace_on_update(slot, buffer);
+    device_bytes += buffer.size_bytes();
+    word_buffers.push_back(std::move(buffer));
+    return slot;
+  }
+  BoundingSphere scene_bounds() override {
+    if (!bounds)
+      bounds = bounding_sphere(scene.instances());
+    return *bounds;
+  }
 
   // DeviceScene
   Bool intersect(Expr<Ray> ray, SurfaceInteraction &it) const override;
@@ -230,9 +297,18 @@ struct Pipeline::Impl final : public device::DeviceScene, public EncoderContext 
                                        const device::SampledWavelengths &swl) const override;
   Float3 emission(const SurfaceInteraction &it, const device::SampledWavelengths &swl) const override;
   Float emitter_pdf(const SurfaceInteraction &it, Expr<float3> ref_p) const override;
+  bool has_environment() const noexcept override { return environment_light != nullptr; }
+  Float3 environment(Expr<float3> direction, const device::SampledWavelengths &swl) const override;
+  Float environment_pdf(Expr<float3> direction) const override;
   Float4 evaluate_texture(Expr<uint> texture, const SurfaceInteraction &it,
                           const device::SampledWavelengths &swl) const override;
   Float4 sample_image(Expr<uint> slot, Expr<float2> uv) const override;
+  Float4 read_image(Expr<uint> slot, Expr<uint2> texel) const override {
+    return heap->tex2d(slot).read(texel);
+  }
+  UInt read_word(Expr<uint> slot, Expr<uint> index) const override {
+    return heap->buffer<uint>(slot).read(index);
+  }
   device::ShapeSample sample_shape(Expr<uint> instance, Expr<float2> u) const override;
   Float shape_area(Expr<uint> instance) const override;
 
@@ -261,9 +337,11 @@ Pipeline::Impl::Impl(Device &d, Scene &s, const RenderOptions &o)
   auto start = std::chrono::steady_clock::now();
   build();
   build_seconds = seconds_since(start);
-  start = std::chrono::steady_clock::now();
-  record();
-  compile_seconds = seconds_since(start);
+  if (!options.device_scene_only) {
+    start = std::chrono::steady_clock::now();
+    record();
+    compile_seconds = seconds_since(start);
+  }
 }
 
 void Pipeline::Impl::apply_options() {
@@ -296,6 +374,9 @@ void Pipeline::Impl::build() {
         slots += distinct.insert(instance.mesh.get()).second ? mesh_slots::COUNT : 0u;
         slots += instance.emitter ? 1u : 0u;
       }
+    // An environment map's image and sampling distribution.
+    for (const Light *light : scene.lights())
+      slots += light->is_environment() ? 2u : 0u;
     heap = device.create_bindless_array(slots);
   }
 
@@ -372,6 +453,9 @@ void Pipeline::Impl::build() {
         r.flags |= instance_flags::HAS_UVS;
       accel.emplace_back(meshes[it->second.second], r.to_world);
     } else {
+      static_assert(uint32_t(GeometryKind::SPHERE) == uint32_t(AnalyticShape::SPHERE) + 1 &&
+                    uint32_t(GeometryKind::DISK) == uint32_t(AnalyticShape::DISK) + 1 &&
+                    uint32_t(GeometryKind::CYLINDER) == uint32_t(AnalyticShape::CYLINDER) + 1);
       accel.emplace_back(static_cast<AnalyticShape>(static_cast<uint32_t>(instance.kind) - 1u),
                          r.to_world);
     }
@@ -398,7 +482,7 @@ void Pipeline::Impl::build() {
   }
 
   // Materials: one record per distinct material of the instances.
-  std::map<const Material *, uint32_t> material_index;
+  std::map<const Material *, uint32_t> &material_index = material_indices;
   std::vector<uint2> material_words;
   for (uint32_t i = 0; i < instances.size(); ++i) {
     const Material *m = instances[i].material;
@@ -423,6 +507,16 @@ void Pipeline::Impl::build() {
     lights[l]->encode(encoder);
     light_words.push_back(uint2{light_models.tag_of(lights[l]), offset});
     non_delta_lights |= !lights[l]->is_delta();
+    if (lights[l]->is_environment()) {
+      // Mitsuba: "Only one environment emitter can be specified per scene."
+      if (environment_light)
+        throw SceneError{lights[l]->location(),
+                         "a scene can have only one environment emitter (constant, envmap); "
+                         "the first is at " + environment_light->location().to_string()};
+      environment_light = lights[l];
+      environment_index = l;
+      environment_offset = offset;
+    }
     if (auto it = emitter_instances.find(lights[l]); it != emitter_instances.end())
       records[it->second].light = l;
   }
@@ -489,6 +583,12 @@ void Pipeline::Impl::build() {
   explanation.push_back("textures: " + std::to_string(texture_words.size()) + " of " +
                         std::to_string(texture_models.size()) + " model(s): " +
                         join(texture_models.names()));
+  explanation.push_back(
+      environment_light
+          ? "environment: " + environment_light->plugin() + " (light " +
+                std::to_string(environment_index) +
+                "): escaped rays look it up, MIS-weighted against BSDF sampling"
+          : "environment: none; escaped rays record no environment lookup");
   if (light_sampler)
     explanation.push_back("emitters: " + join(light_models.names()) + "; selected " +
                           light_sampler->name() +
@@ -593,7 +693,7 @@ Float3 Pipeline::Impl::emission(const SurfaceInteraction &it,
     return L;
   Var<uint2> record = light_records->read(it.light);
   light_models.dispatch(record.x, [&](const Light *model) {
-    if (model->is_delta())
+    if (model->is_delta() || model->is_environment())
       return;
     device::ParameterReader reader{parameters.view(), record.y};
     L = model->evaluate(reader, it, swl, *this);
@@ -607,12 +707,29 @@ Float Pipeline::Impl::emitter_pdf(const SurfaceInteraction &it, Expr<float3> ref
     return pdf;
   Var<uint2> record = light_records->read(it.light);
   light_models.dispatch(record.x, [&](const Light *model) {
-    if (model->is_delta())
+    if (model->is_delta() || model->is_environment())
       return;
     device::ParameterReader reader{parameters.view(), record.y};
     pdf = model->pdf(reader, it, ref_p, *this);
   });
   return pdf * light_sampler->pmf(light_sampler_words.view(), it.light);
+}
+
+// The scene's one environment is known when recording: no dispatch.
+Float3 Pipeline::Impl::environment(Expr<float3> direction,
+                                   const device::SampledWavelengths &swl) const {
+  if (!environment_light)
+    throw std::logic_error("environment(): the scene has no environment emitter");
+  device::ParameterReader reader{parameters.view(), environment_offset};
+  return environment_light->evaluate_direction(reader, direction, swl, *this);
+}
+
+Float Pipeline::Impl::environment_pdf(Expr<float3> direction) const {
+  if (!environment_light)
+    throw std::logic_error("environment_pdf(): the scene has no environment emitter");
+  device::ParameterReader reader{parameters.view(), environment_offset};
+  Float pdf = environment_light->pdf_direction(reader, direction, *this);
+  return pdf * light_sampler->pmf(light_sampler_words.view(), environment_index);
 }
 
 Float4 Pipeline::Impl::evaluate_texture(Expr<uint> texture, const SurfaceInteraction &it,
@@ -734,6 +851,8 @@ void Pipeline::Impl::record() {
 
 RenderResult Pipeline::Impl::render(Stream &stream,
                                     const std::function<void(uint32_t, uint32_t)> &progress) {
+  if (options.device_scene_only)
+    throw std::logic_error("a pipeline built with device_scene_only has no render kernel");
   const Film *film_node = scene.camera()->film();
   uint2 crop = film_node->crop_size();
   size_t pixel_count = size_t(crop.x) * crop.y;
@@ -789,6 +908,11 @@ const std::vector<std::string> &Pipeline::explanation() const noexcept {
   return _impl->explanation;
 }
 const std::vector<std::string> &Pipeline::warnings() const noexcept { return _impl->warnings; }
+const device::DeviceScene &Pipeline::device_scene() const noexcept { return *_impl; }
+uint32_t Pipeline::material_index(const Material *material) const noexcept {
+  auto it = _impl->material_indices.find(material);
+  return it == _impl->material_indices.end() ? ~0u : it->second;
+}
 double Pipeline::build_seconds() const noexcept { return _impl->build_seconds; }
 double Pipeline::compile_seconds() const noexcept { return _impl->compile_seconds; }
 size_t Pipeline::device_bytes() const noexcept { return _impl->device_bytes; }

@@ -5,6 +5,9 @@
 // Emitters seen by the camera, plus at the first hit `emitter_samples`
 // light samples and `bsdf_samples` BSDF samples combined by the power
 // heuristic weighted by the sample counts (Veach's multi-sample MIS).
+// Camera rays that miss see the environment (unless emitters are hidden),
+// and BSDF samples that escape gather it; scenes without one record no
+// code for it.
 //
 //===----------------------------------------------------------------------===//
 
@@ -51,6 +54,9 @@ public:
       };
     } else {
       $if (hit & it.is_emitter()) { result += scene.emission(it, swl); };
+      if (scene.has_environment()) {
+        $if (!hit) { result += scene.environment(normalize(ray.direction), swl); };
+      }
     }
     $if (hit & it.has_material()) {
       scene.with_bsdf(it, swl, [&](const device::BSDF &bsdf) {
@@ -77,14 +83,25 @@ public:
           device::BSDFSample s = bsdf.sample(wi, u_lobe, u, TransportMode::RADIANCE);
           $if (s.pdf > 0.f & any(s.weight != 0.f)) {
             device::SurfaceInteraction light;
-            Bool found = scene.intersect(scene.spawn_ray(it, it.shading.to_world(s.wo)), light);
+            Float3 wo = it.shading.to_world(s.wo);
+            Bool found = scene.intersect(scene.spawn_ray(it, wo), light);
+            Bool delta = (s.lobe & bsdf_flags::DELTA) != 0u;
             $if (found & light.is_emitter()) {
-              Bool delta = (s.lobe & bsdf_flags::DELTA) != 0u;
               Float emitter_pdf = ite(delta, 0.f, scene.emitter_pdf(light, it.p));
               result += s.weight * scene.emission(light, swl) *
                         device::mis_weight(s.pdf * frac_bsdf, emitter_pdf * frac_light) *
                         (1.f / float(_bsdf_samples));
             };
+            if (scene.has_environment()) {
+              $if (!found) {
+                Float3 d = normalize(wo);
+                Float environment_pdf = 0.f;
+                $if (!delta) { environment_pdf = scene.environment_pdf(d); };
+                result += s.weight * scene.environment(d, swl) *
+                          device::mis_weight(s.pdf * frac_bsdf, environment_pdf * frac_light) *
+                          (1.f / float(_bsdf_samples));
+              };
+            }
           };
         };
       });

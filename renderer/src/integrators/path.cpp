@@ -4,7 +4,10 @@
 // (false). Next-event estimation at every vertex whose BSDF has a smooth
 // lobe, combined with BSDF sampling by the power heuristic; Russian
 // roulette with survival min(max(throughput) eta^2, 0.95) from rr_depth on.
-// The same estimator as Mitsuba's path.cpp, so that renders compare.
+// The same estimator as Mitsuba's path.cpp, so that renders compare. Rays
+// that leave the scene see the environment (if the scene has one: else no
+// code for it), MIS-weighted as hits on emitters are; hide_emitters hides
+// it from camera rays, as Mitsuba's does.
 //
 //===----------------------------------------------------------------------===//
 
@@ -40,7 +43,20 @@ public:
         };
       }
       $loop {
-        $if (!hit) { $break; };
+        $if (!hit) {
+          if (scene.has_environment()) {
+            // Camera rays see the environment unless emitters are hidden.
+            Bool visible = hide_emitters() ? Bool{depth > 0u} : Bool{true};
+            $if (visible) {
+              Float3 wo = normalize(ray.direction);
+              Float environment_pdf = 0.f;
+              $if (!previous_delta) { environment_pdf = scene.environment_pdf(wo); };
+              result += throughput * scene.environment(wo, swl) *
+                        device::mis_weight(previous_pdf, environment_pdf);
+            };
+          }
+          $break;
+        };
         $if (it.is_emitter()) {
           Float emitter_pdf = 0.f;
           $if (!previous_delta) { emitter_pdf = scene.emitter_pdf(it, previous_p); };

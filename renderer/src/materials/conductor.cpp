@@ -4,13 +4,16 @@
 //
 // | parameter | default | |
 // |---|---|---|
-// | material | none | "none": a perfect mirror; named metals arrive with the materials issue |
-// | eta, k | - | the complex IOR per channel, instead of `material` |
-// | specular_reflectance | 1 | a factor on the reflection (colour or texture) |
+// | material | none | "none" (eta 0, k 1: a perfect mirror) or a named metal ("Au", "Cu", "Al", "Ag", ..., "_palik" variants; ior.h), its measured spectra converted to RGB |
+// | eta, k | 0, 1 | the complex IOR per channel (colours, spectra or textures), instead of `material` |
+// | specular_reflectance | 1 | a factor on the reflection (colour or texture; clamped to [0, 1]) |
 //
-// A delta reflection lobe with the conductor's Fresnel reflectance.
+// A delta reflection lobe with the conductor's Fresnel reflectance; one-sided
+// (black from below), as in Mitsuba.
 //
 //===----------------------------------------------------------------------===//
+
+#include "ior.h"
 
 #include "luisa/render/base/device_scene.h"
 #include "luisa/render/base/material.h"
@@ -39,7 +42,8 @@ public:
     s.pdf = cast<float>(valid);
     s.eta = 1.f;
     s.lobe = bsdf_flags::DELTA_REFLECTION;
-    s.weight = ite(valid, _specular * device::fresnel_conductor(wi.z, _eta, _k), make_float3(0.f));
+    Float3 F = clamp(device::fresnel_conductor(min(wi.z, 1.f), _eta, _k), 0.f, 1.f);
+    s.weight = ite(valid, _specular * F, make_float3(0.f));
     return s;
   }
   Float3 albedo() const override { return make_float3(0.f); }
@@ -53,21 +57,9 @@ private:
 class ConductorMaterial final : public Material {
 public:
   ConductorMaterial(SceneLoader &loader, const Properties &props) : Material{props} {
-    bool has_eta = props.has("eta") || props.has("k");
-    std::string material = props.get_string("material", has_eta ? "" : "none");
-    if (has_eta && !material.empty())
-      props.error("material", "give either 'material' or 'eta' and 'k', not both");
-    if (!has_eta && material != "none")
-      props.error("material", "named conductor materials ('" + material +
-                                  "') are not implemented yet; give 'eta' and 'k', or 'none'");
-    if (has_eta) {
-      _eta = loader.load_texture(props, "eta", std::nullopt, SpectrumUsage::UNBOUNDED);
-      _k = loader.load_texture(props, "k", std::nullopt, SpectrumUsage::UNBOUNDED);
-    } else {
-      // Mitsuba's "none": eta 0, k 1, which reflects everything.
-      _eta = loader.load_texture(props, "eta", float3{0.f, 0.f, 0.f}, SpectrumUsage::UNBOUNDED);
-      _k = loader.load_texture(props, "k", float3{1.f, 1.f, 1.f}, SpectrumUsage::UNBOUNDED);
-    }
+    ConductorIor ior = load_conductor_ior(loader, props);
+    _eta = ior.eta;
+    _k = ior.k;
     _specular = loader.load_texture(props, "specular_reflectance", float3{1.f, 1.f, 1.f});
   }
 
@@ -83,7 +75,8 @@ public:
                                         const device::DeviceScene &scene) const override {
     Float3 eta = scene.evaluate_texture(parameters.read_texture(), it, swl).xyz();
     Float3 k = scene.evaluate_texture(parameters.read_texture(), it, swl).xyz();
-    Float3 specular = scene.evaluate_texture(parameters.read_texture(), it, swl).xyz();
+    Float3 specular =
+        clamp(scene.evaluate_texture(parameters.read_texture(), it, swl).xyz(), 0.f, 1.f);
     return std::make_unique<ConductorBSDF>(eta, k, specular);
   }
 

@@ -4,7 +4,7 @@
 //
 // | parameter | default | |
 // |---|---|---|
-// | filename | - | EXR (linear float), PNG, JPEG, BMP, TGA, HDR |
+// | filename | - | any format OpenImageIO reads: EXR, HDR (linear float), PNG, JPEG, BMP, TGA, TIFF, ... |
 // | filter_type | bilinear | bilinear or nearest |
 // | wrap_mode | repeat | repeat, mirror or clamp |
 // | raw | false | true: do not decode the sRGB of 8- and 16-bit images |

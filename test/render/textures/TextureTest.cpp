@@ -15,6 +15,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -37,12 +38,12 @@ float srgb_to_linear(float v) {
   return v <= 0.04045f ? v / 12.92f : std::pow((v + 0.055f) / 1.055f, 2.4f);
 }
 
-std::string scene_with(const std::string &texture, const std::string &shape) {
+std::string scene_with(const std::string &texture, const std::string &shape, int spp) {
   return R"(<scene version="3.0.0">
   <integrator type="aov"><string name="aovs" value="albedo:albedo"/></integrator>
   <sensor type="orthographic">
     <transform name="to_world"><lookat origin="0, 0, -5" target="0, 0, 0" up="0, 1, 0"/></transform>
-    <sampler type="independent"><integer name="sample_count" value="4"/></sampler>
+    <sampler type="independent"><integer name="sample_count" value=")" + std::to_string(spp) + R"("/></sampler>
     <film type="hdrfilm"><integer name="width" value="32"/><integer name="height" value="32"/>
       <rfilter type="box"/></film>
   </sensor>
@@ -72,8 +73,8 @@ protected:
   }
   void TearDown() override { std::filesystem::remove_all(_dir); }
 
-  std::vector<float> albedo(const std::string &texture, const std::string &shape) {
-    std::unique_ptr<Scene> scene = Scene::load_string(scene_with(texture, shape), "t.xml", _dir);
+  std::vector<float> albedo(const std::string &texture, const std::string &shape, int spp = 4) {
+    std::unique_ptr<Scene> scene = Scene::load_string(scene_with(texture, shape, spp), "t.xml", _dir);
     RenderResult result = render_scene(cpu(), *scene);
     EXPECT_EQ(result.channels.front(), "albedo.R");
     return result.pixels;
@@ -135,6 +136,65 @@ TEST_F(TextureTest, UvTransformsRepeatTheBitmap) {
         uint32_t tx = px * texture_width / (view / 2), ty = texture_height - 1 - py * texture_height / (view / 2);
         ASSERT_NEAR(v, srgb_to_linear(texel(tx, ty)[c]), 1e-6);
       }
+}
+
+TEST_F(TextureTest, BilinearLookupsMatchAHostModelInEveryWrapMode) {
+  // to_uv maps the view's [0, 1] to [-0.75, 1.75]: every pixel of the view
+  // samples the texture bilinearly, wrapped by the mode, compared with
+  // bilinear interpolation of the decoded texels computed here.
+  for (const char *wrap : {"repeat", "clamp", "mirror"}) {
+    std::vector<float> pixels = albedo(std::string(R"(<texture name="reflectance" type="bitmap">
+        <string name="filename" value="texels.png"/><string name="wrap_mode" value=")") + wrap +
+                                           R"("/>
+        <transform name="to_uv"><scale value="2.5"/><translate value="-0.75, -0.75, 0"/></transform></texture>)",
+                                       rectangle, 1024);
+    auto wrapped = [&](int i, int n) {
+      if (std::string(wrap) == "repeat")
+        return ((i % n) + n) % n;
+      if (std::string(wrap) == "clamp")
+        return std::clamp(i, 0, n - 1);
+      int period = 2 * n, m = ((i % period) + period) % period;
+      return m < n ? m : period - 1 - m;
+    };
+    auto texel_value = [&](int x, int y, int c) {
+      return double(srgb_to_linear(texel(wrapped(x, texture_width), wrapped(y, texture_height))[c]));
+    };
+    double worst = 0.0, worst_z = 0.0;
+    for (uint32_t py = 0; py < view; ++py)
+      for (uint32_t px = 0; px < view; ++px) {
+        // The pixel's mean of the bilinear lookups (an 8x8 quadrature of
+        // its footprint) against the render's mean of 1024 samples, whose
+        // standard error the quadrature's spread gives.
+        for (int c = 0; c < 3; ++c) {
+          double expected = 0.0, squares = 0.0;
+          for (int sy = 0; sy < 8; ++sy)
+            for (int sx = 0; sx < 8; ++sx) {
+              double fx = (px + (sx + 0.5) / 8) / view, fy = (py + (sy + 0.5) / 8) / view;
+              double u = 2.5 * fx - 0.75, v = 2.5 * (1.0 - fy) - 0.75;
+              double x = u * texture_width - 0.5, y = v * texture_height - 0.5;
+              int x0 = int(std::floor(x)), y0 = int(std::floor(y));
+              double tx = x - x0, ty = y - y0;
+              double value = (1 - tx) * (1 - ty) * texel_value(x0, y0, c) +
+                             tx * (1 - ty) * texel_value(x0 + 1, y0, c) +
+                             (1 - tx) * ty * texel_value(x0, y0 + 1, c) + tx * ty * texel_value(x0 + 1, y0 + 1, c);
+              expected += value / 64.0;
+              squares += value * value / 64.0;
+            }
+          double standard_error = std::sqrt(std::max(squares - expected * expected, 0.0) / 1024.0);
+          double difference = std::abs(pixels[(py * view + px) * 3 + c] - expected);
+          worst = std::max(worst, difference);
+          worst_z = std::max(worst_z, difference / (standard_error + 2e-4));
+        }
+      }
+    std::printf("[ measured ] bilinear, wrap %s: largest difference from the host model %.4f, "
+                "%.2f standard errors\n",
+                wrap, worst, worst_z);
+    // 3 x 32 x 32 comparisons: 5.5 standard errors is a false alarm in
+    // 1e-5 runs (the unbiased worst is 3.5). Power, measured by biasing the
+    // model: a 0.5 % scale fails at 25, a shift of 0.05 texel at 8.6 (0.02
+    // texel passes at 5.0); a wrong wrap or filter is off by tenths.
+    EXPECT_LT(worst_z, 5.5) << wrap;
+  }
 }
 
 TEST_F(TextureTest, CheckerboardsAlternateTheirColours) {

@@ -44,10 +44,10 @@ struct ImageData {
   [[nodiscard]] int channel(std::string_view name) const noexcept;
 };
 
-/// EXR (every channel, as float) through OpenEXR; PNG, JPEG, BMP, TGA and
-/// HDR through stb_image (channels R, G, B, A as the file has them; 8- and
-/// 16-bit values scaled to [0, 1]). Throws std::runtime_error naming the
-/// file.
+/// Any format OpenImageIO reads (EXR, HDR, PNG, JPEG, BMP, TGA, TIFF, ...),
+/// every channel as float under the file's channel names; 8- and 16-bit
+/// values scaled to [0, 1] and marked sRGB unless the file says linear.
+/// Throws std::runtime_error naming the file.
 [[nodiscard]] ImageData load_image(const std::filesystem::path &path);
 /// Writes every channel as 32-bit float (the EXR of a render with AOVs).
 void save_exr(const std::filesystem::path &path, const ImageData &image);

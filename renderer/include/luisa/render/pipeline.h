@@ -44,6 +44,9 @@ struct RenderOptions {
   bool moments = false;
   /// Compile with the backends' bounds checks (a debugging aid).
   bool bounds_checks = false;
+  /// Build the device scene but record no render kernel: for tests that
+  /// record kernels of their own against Pipeline::device_scene().
+  bool device_scene_only = false;
 };
 
 struct RenderResult {
@@ -81,6 +84,13 @@ public:
   /// pass.
   RenderResult render(compute::Stream &stream,
                       const std::function<void(uint32_t, uint32_t)> &progress = {});
+
+  /// The device scene, for recording kernels of one's own against it (the
+  /// BSDF and light tests do); valid while the pipeline lives.
+  [[nodiscard]] const device::DeviceScene &device_scene() const noexcept;
+  /// The material table's index of a material the scene's shapes use
+  /// (SurfaceInteraction::material), or ~0u.
+  [[nodiscard]] uint32_t material_index(const Material *material) const noexcept;
 
   /// What was built and compiled, one line each (--explain).
   [[nodiscard]] const std::vector<std::string> &explanation() const noexcept;

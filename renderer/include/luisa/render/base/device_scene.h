@@ -71,11 +71,26 @@ public:
   [[nodiscard]] virtual Float emitter_pdf(const SurfaceInteraction &it,
                                           Expr<float3> ref_p) const = 0;
 
+  /// Whether the scene has an environment emitter (constant, envmap; at
+  /// most one). Without one, integrators record no environment code.
+  [[nodiscard]] virtual bool has_environment() const noexcept = 0;
+  /// The radiance the environment sends along -`direction` (what a ray
+  /// leaving the scene in `direction` sees); only where has_environment().
+  [[nodiscard]] virtual Float3 environment(Expr<float3> direction,
+                                           const SampledWavelengths &swl) const = 0;
+  /// The pdf (solid angle, with selection) that sample_emitter had of
+  /// choosing `direction` on the environment; only where has_environment().
+  [[nodiscard]] virtual Float environment_pdf(Expr<float3> direction) const = 0;
+
   [[nodiscard]] virtual Float4 evaluate_texture(Expr<uint> texture, const SurfaceInteraction &it,
                                                 const SampledWavelengths &swl) const = 0;
   /// Samples the image in bindless slot `slot` (with the sampler it was
   /// given) at `uv`, (0, 0) being the top left of the image.
   [[nodiscard]] virtual Float4 sample_image(Expr<uint> slot, Expr<float2> uv) const = 0;
+  /// The texel `texel` (column, row from the top) of the image in `slot`.
+  [[nodiscard]] virtual Float4 read_image(Expr<uint> slot, Expr<uint2> texel) const = 0;
+  /// Word `index` of the buffer in bindless slot `slot` (EncoderContext::buffer_slot).
+  [[nodiscard]] virtual UInt read_word(Expr<uint> slot, Expr<uint> index) const = 0;
   /// A point on accel instance `instance`, uniform by area.
   [[nodiscard]] virtual ShapeSample sample_shape(Expr<uint> instance, Expr<float2> u) const = 0;
   /// The surface area of accel instance `instance` (world space).

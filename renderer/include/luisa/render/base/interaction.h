@@ -35,8 +35,9 @@ public:
 struct SurfaceInteraction {
   Float3 p;     // world position
   Float3 ng;    // geometric normal (the shape's orientation, not faced to the ray)
-  Frame shading; // shading frame around the shading normal
+  Frame shading; // shading frame around the shading normal, s along dp_du
   Float2 uv;
+  Float3 dp_du, dp_dv; // position derivatives in UV (world; a frame where there are no UVs)
   Float3 wi;    // world direction towards the previous vertex
   Float t;      // ray distance
   UInt instance;

@@ -4,6 +4,8 @@
 // point (next-event estimation); lights that rays can hit (area lights)
 // also evaluate their emission at a hit and the pdf with which sampling
 // would have chosen that point, for multiple importance sampling.
+// Environment emitters (constant, envmap) are at infinity: rays that leave
+// the scene see them, by direction; a scene has at most one, as in Mitsuba.
 //
 //===----------------------------------------------------------------------===//
 
@@ -48,7 +50,11 @@ public:
   [[nodiscard]] virtual bool is_delta() const noexcept = 0;
   /// The shape an area light sits on (null for other lights).
   [[nodiscard]] virtual const Shape *shape() const noexcept { return nullptr; }
-  /// An estimate of the emitted power (light selection by power).
+  /// Constant and envmap: at infinity, seen by escaped rays (never hit).
+  [[nodiscard]] virtual bool is_environment() const noexcept { return false; }
+  /// An estimate of the emitted power (light selection by power). An
+  /// environment's depends on the scene's bounding sphere, which it learns
+  /// when it is encoded (Mitsuba's set_scene): valid after encode().
   [[nodiscard]] virtual double power() const = 0;
   virtual void encode(ParameterEncoder &encoder) const = 0;
 
@@ -69,6 +75,21 @@ public:
                                            const device::SurfaceInteraction &on_light,
                                            compute::Expr<float3> ref_p,
                                            const device::DeviceScene &scene) const;
+  /// In a kernel, for environment emitters: the radiance arriving from the
+  /// world direction `direction` (unit, pointing away from the scene).
+  [[nodiscard]] virtual compute::Float3 evaluate_direction(device::ParameterReader &parameters,
+                                                           compute::Expr<float3> direction,
+                                                           const device::SampledWavelengths &swl,
+                                                           const device::DeviceScene &scene) const {
+    return compute::make_float3(0.f);
+  }
+  /// The solid-angle pdf with which `sample` picks `direction` (from any
+  /// point: an environment's samples do not depend on it).
+  [[nodiscard]] virtual compute::Float pdf_direction(device::ParameterReader &parameters,
+                                                     compute::Expr<float3> direction,
+                                                     const device::DeviceScene &scene) const {
+    return compute::Float{0.f};
+  }
 };
 
 } // namespace luisa::render

@@ -19,6 +19,7 @@
 
 #include <bit>
 #include <cstdint>
+#include <span>
 #include <vector>
 
 namespace luisa::render {
@@ -26,6 +27,12 @@ namespace luisa::render {
 class Texture;
 class Light;
 struct ImageData;
+
+/// A sphere enclosing the scene's shapes (Mitsuba's bbox().bounding_sphere()).
+struct BoundingSphere {
+  double3 center{0.0, 0.0, 0.0};
+  double radius = 0.0;
+};
 
 /// What plugins need from the device scene while they encode themselves.
 class EncoderContext {
@@ -39,6 +46,13 @@ public:
   /// bilinearly or not, with `wrap` (0 repeat, 1 clamp, 2 mirror).
   [[nodiscard]] virtual uint32_t image_slot(const ImageData &image, bool bilinear,
                                             uint32_t wrap) = 0;
+  /// A bindless slot holding `words` as a buffer of uint (tables too large
+  /// for the parameter words, e.g. an envmap's sampling distribution), read
+  /// in kernels by DeviceScene::read_word.
+  [[nodiscard]] virtual uint32_t buffer_slot(std::span<const uint32_t> words) = 0;
+  /// The bounding sphere of the scene's shapes (computed on first use), for
+  /// what environment emitters estimate of their power.
+  [[nodiscard]] virtual BoundingSphere scene_bounds() = 0;
 };
 
 class ParameterEncoder {
