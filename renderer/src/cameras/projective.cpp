@@ -52,8 +52,8 @@ void check_no_scale(const Properties &props, const Transform &m) {
   for (int c = 0; c < 3; ++c) {
     double3 axis = m.apply_vector(double3{c == 0 ? 1.0 : 0.0, c == 1 ? 1.0 : 0.0, c == 2 ? 1.0 : 0.0});
     if (std::abs(length(axis) - 1.0) > 1e-4)
-      props.error("to_world", "scale factors in a " + props.plugin() +
-                                  " sensor's to_world are not allowed (as in Mitsuba)");
+      props.error("to_world", "scale factors in the to_world of a " + props.plugin() +
+                                  " are not allowed (as in Mitsuba)");
   }
 }
 

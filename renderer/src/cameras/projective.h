@@ -10,7 +10,7 @@ namespace luisa::render {
 /// and `fov_axis` (x, y, diagonal, smaller, larger) or `focal_length`
 /// ("50mm", 35 mm film equivalent, measured on the diagonal).
 [[nodiscard]] double horizontal_fov(const Properties &props, double aspect);
-/// Mitsuba forbids scale in a perspective sensor's to_world.
+/// Mitsuba forbids scale in the to_world of a perspective sensor or a projector.
 void check_no_scale(const Properties &props, const Transform &to_world);
 
 /// In a kernel: the unit camera-space direction through film position `f`

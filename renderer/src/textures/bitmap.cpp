@@ -81,6 +81,7 @@ public:
     _average = float3{static_cast<float>(sum.x * inv), static_cast<float>(sum.y * inv),
                       static_cast<float>(sum.z * inv)};
   }
+  [[nodiscard]] uint2 resolution() const override { return _texels.size; }
 
   [[nodiscard]] float3 average() const override { return _average; }
   void encode(ParameterEncoder &encoder) const override {

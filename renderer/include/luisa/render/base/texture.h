@@ -31,6 +31,9 @@ public:
   [[nodiscard]] virtual bool is_constant() const noexcept { return false; }
   /// The mean over the texture's domain (light power estimates, AOVs).
   [[nodiscard]] virtual float3 average() const = 0;
+  /// Texels across and down (1 x 1 for what is not an image): a
+  /// projector's aspect ratio, as Mitsuba's Texture::resolution.
+  [[nodiscard]] virtual uint2 resolution() const { return uint2{1u, 1u}; }
   virtual void encode(ParameterEncoder &encoder) const = 0;
   /// In a kernel: the value at `it` (rgb; w is alpha or 1).
   [[nodiscard]] virtual compute::Float4 evaluate(device::ParameterReader &parameters,
