@@ -23,11 +23,9 @@
 //===----------------------------------------------------------------------===//
 
 #include "fresnel.h"
-#include "ior.h"
+#include "smooth_dielectric.h"
 
-#include "luisa/render/base/device_scene.h"
 #include "luisa/render/base/material.h"
-#include "luisa/render/base/scene.h"
 
 namespace luisa::render {
 
@@ -42,7 +40,8 @@ public:
   DielectricBSDF(Float eta, Float3 reflectance, Float3 transmittance)
       : _eta{std::move(eta)}, _reflectance{std::move(reflectance)},
         _transmittance{std::move(transmittance)} {}
-  [[nodiscard]] uint32_t flags() const noexcept override { return dielectric_flags; }
+  static constexpr uint32_t lobes = dielectric_flags;
+  [[nodiscard]] uint32_t flags() const noexcept override { return lobes; }
   Float3 evaluate(Expr<float3>, Expr<float3>, TransportMode) const override {
     return make_float3(0.f);
   }
@@ -71,39 +70,6 @@ private:
 
 } // namespace
 
-class DielectricMaterial final : public Material {
-public:
-  DielectricMaterial(SceneLoader &loader, const Properties &props) : Material{props} {
-    double int_ior = load_ior(props, "int_ior", "bk7");
-    double ext_ior = load_ior(props, "ext_ior", "air");
-    _eta = static_cast<float>(int_ior) / static_cast<float>(ext_ior);
-    _reflectance = loader.load_texture(props, "specular_reflectance", float3{1.f, 1.f, 1.f});
-    _transmittance = loader.load_texture(props, "specular_transmittance", float3{1.f, 1.f, 1.f});
-  }
-
-  [[nodiscard]] uint32_t flags() const noexcept override { return dielectric_flags; }
-  void encode(ParameterEncoder &encoder) const override {
-    encoder.write(_eta);
-    encoder.write_texture(_reflectance);
-    encoder.write_texture(_transmittance);
-  }
-  std::unique_ptr<device::BSDF> closure(device::ParameterReader &parameters,
-                                        const device::SurfaceInteraction &it,
-                                        const device::SampledWavelengths &swl,
-                                        const device::DeviceScene &scene) const override {
-    Float eta = parameters.read_float();
-    Float3 reflectance =
-        clamp(scene.evaluate_texture(parameters.read_texture(), it, swl).xyz(), 0.f, 1.f);
-    Float3 transmittance =
-        clamp(scene.evaluate_texture(parameters.read_texture(), it, swl).xyz(), 0.f, 1.f);
-    return std::make_unique<DielectricBSDF>(eta, reflectance, transmittance);
-  }
-
-private:
-  float _eta = 1.f;
-  const Texture *_reflectance = nullptr, *_transmittance = nullptr;
-};
-
 } // namespace luisa::render
 
-LUISA_RENDER_PLUGIN(BSDF, "dielectric", luisa::render::DielectricMaterial)
+LUISA_RENDER_PLUGIN(BSDF, "dielectric", luisa::render::SmoothDielectricMaterial<luisa::render::DielectricBSDF>)
