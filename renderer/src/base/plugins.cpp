@@ -138,8 +138,8 @@ Shape::Shape(SceneLoader &loader, const Properties &props) : SceneNode{props} {
   const NodeDesc *bsdf = single_node(props, NodeKind::BSDF);
   _material = loader.load<Material>(bsdf ? *bsdf : default_node(NodeKind::BSDF, "diffuse"));
   if (const NodeDesc *emitter = single_node(props, NodeKind::EMITTER)) {
-    if (emitter->plugin != "area")
-      throw SceneError{emitter->location, "a <shape> holds only 'area' emitters, not '" +
+    if (!SceneLoader::is_shape_emitter(emitter->plugin))
+      throw SceneError{emitter->location, "a <shape> holds only 'area' and 'directionalarea' emitters, not '" +
                                               emitter->plugin + "'"};
     _emitter = loader.load_area_light(*emitter, this);
   }

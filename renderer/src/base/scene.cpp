@@ -33,8 +33,8 @@ float3 to_float3(double3 v) {
 SceneNode *SceneLoader::load_node(const NodeDesc &desc) {
   if (auto it = _loaded.find(&desc); it != _loaded.end())
     return it->second;
-  if (desc.kind == NodeKind::EMITTER && desc.plugin == "area")
-    throw SceneError{desc.location, "an 'area' emitter must be nested in or referenced by "
+  if (desc.kind == NodeKind::EMITTER && is_shape_emitter(desc.plugin))
+    throw SceneError{desc.location, "an '" + desc.plugin + "' emitter must be nested in or referenced by "
                                     "a <shape>"};
   SceneNode *node = create(desc);
   _loaded.emplace(&desc, node);
@@ -211,7 +211,7 @@ void Scene::instantiate() {
     case NodeKind::EMITTER:
       // Top-level area emitters exist through the shapes that reference
       // them (checked below).
-      if (desc.plugin == "area")
+      if (SceneLoader::is_shape_emitter(desc.plugin))
         break;
       other_lights.push_back(_loader.load<Light>(desc));
       break;
@@ -225,11 +225,11 @@ void Scene::instantiate() {
   // An area emitter declared at the top level that no shape took.
   for (const Property &p : root.properties) {
     const NodeDesc &desc = *std::get<std::shared_ptr<NodeDesc>>(p.value);
-    if (desc.kind != NodeKind::EMITTER || desc.plugin != "area")
+    if (desc.kind != NodeKind::EMITTER || !SceneLoader::is_shape_emitter(desc.plugin))
       continue;
     bool referenced = _loader.attached_area_lights().contains(&desc);
     if (!referenced)
-      throw SceneError{desc.location, "the 'area' emitter" +
+      throw SceneError{desc.location, "the '" + desc.plugin + "' emitter" +
                                           (desc.id.empty() ? std::string{} : " '" + desc.id + "'") +
                                           " is not attached to any shape"};
   }

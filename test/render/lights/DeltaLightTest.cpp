@@ -150,3 +150,46 @@ TEST(DeltaLights, BadParametersAreLocatedErrors) {
     }
   }
 }
+
+TEST(DeltaLights, DirectionalAreaIsUnseenByUnidirectionalIntegratorsAsInMitsuba) {
+  // A point light over the plane and a small rectangle between them; the
+  // rectangle emitting by directionalarea renders exactly as when it does
+  // not emit (Mitsuba's path tracer: eval and sample_direction are zero).
+  // With light selection by power (it has none) the sample streams are the
+  // same; uniform selection spends half the light samples on it, as
+  // Mitsuba's does, which changes the noise but not the expectation.
+  auto scene_with = [](const std::string &emitter) {
+    return plane_under(R"(<emitter type="point"><point name="position" x="0" y="0" z="2"/>
+        <rgb name="intensity" value="3"/></emitter>
+      <shape type="rectangle"><transform name="to_world"><scale value="0.3"/>
+        <rotate x="1" angle="180"/><translate z="1"/></transform>)" + emitter + "</shape>",
+                       16);
+  };
+  std::unique_ptr<Scene> with = scene_from(scene_with(R"(<emitter type="directionalarea">
+      <rgb name="radiance" value="5"/></emitter>)"));
+  std::unique_ptr<Scene> without = scene_from(scene_with(""));
+  for (Device *device : devices()) {
+    RenderOptions options;
+    options.light_sampler = "power";
+    RenderResult a = render_scene(*device, *with, options), b = render_scene(*device, *without, options);
+    ASSERT_EQ(a.pixels.size(), b.pixels.size());
+    size_t different = 0;
+    double lit = 0.0;
+    for (size_t i = 0; i < a.pixels.size(); ++i) {
+      different += a.pixels[i] != b.pixels[i];
+      lit += b.pixels[i];
+    }
+    EXPECT_EQ(different, 0u) << device->backend_name();
+    EXPECT_GT(lit, 1.0) << "the point light must light the plane";
+  }
+  for (const char *bad : {R"(<emitter type="directionalarea"/>)"}) {
+    EXPECT_THROW((void)scene_from(plane_under(bad, 1)), SceneError);
+  }
+  try {
+    (void)scene_from(plane_under(R"(<shape type="rectangle"><emitter type="directionalarea">
+        <transform name="to_world"><translate x="1"/></transform></emitter></shape>)", 1));
+    ADD_FAILURE() << "a directionalarea with its own to_world was accepted";
+  } catch (const SceneError &e) {
+    EXPECT_NE(std::string{e.what()}.find("takes its place from its shape"), std::string::npos) << e.what();
+  }
+}

@@ -59,6 +59,10 @@ public:
   /// A colour parameter that must be constant (no texture), as linear sRGB.
   [[nodiscard]] float3 load_color(const Properties &props, std::string_view name,
                                   float3 fallback, SpectrumUsage usage = SpectrumUsage::ALBEDO);
+  /// Emitters that live on a shape ("area", "directionalarea").
+  [[nodiscard]] static bool is_shape_emitter(std::string_view plugin) noexcept {
+    return plugin == "area" || plugin == "directionalarea";
+  }
   /// An `area` emitter nested in or referenced by `shape`: each shape gets
   /// its own, even where several reference one description.
   [[nodiscard]] Light *load_area_light(const NodeDesc &desc, const Shape *shape);
