@@ -69,10 +69,15 @@ public:
             $if (e.visible) {
               Float3 wo = it.shading.to_local(e.sample.wo);
               Float3 f = bsdf.evaluate(wi, wo, TransportMode::RADIANCE);
-              Float pdf = bsdf.pdf(wi, wo, TransportMode::RADIANCE);
-              Float mis = ite(e.sample.delta, 1.f,
-                              device::mis_weight(e.sample.pdf * frac_light, pdf * frac_bsdf) *
-                                  (1.f / float(_emitter_samples)));
+              // A delta light's samples are averaged, not MIS-weighted.
+              // (Mitsuba's direct weighs each by 1, which multiplies delta
+              // lights by emitter_samples; ours is the unbiased mean.)
+              Float mis = Float{1.f / float(_emitter_samples)};
+              if (scene.has_non_delta_lights()) {
+                Float pdf = bsdf.pdf(wi, wo, TransportMode::RADIANCE);
+                mis = ite(e.sample.delta, mis,
+                          device::mis_weight(e.sample.pdf * frac_light, pdf * frac_bsdf) * mis);
+              }
               result += f * e.sample.L * (mis / e.sample.pdf);
             };
           };
@@ -86,12 +91,14 @@ public:
             Float3 wo = it.shading.to_world(s.wo);
             Bool found = scene.intersect(scene.spawn_ray(it, wo), light);
             Bool delta = (s.lobe & bsdf_flags::DELTA) != 0u;
-            $if (found & light.is_emitter()) {
-              Float emitter_pdf = ite(delta, 0.f, scene.emitter_pdf(light, it.p));
-              result += s.weight * scene.emission(light, swl) *
-                        device::mis_weight(s.pdf * frac_bsdf, emitter_pdf * frac_light) *
-                        (1.f / float(_bsdf_samples));
-            };
+            if (scene.has_non_delta_lights()) { // else no hit emits
+              $if (found & light.is_emitter()) {
+                Float emitter_pdf = ite(delta, 0.f, scene.emitter_pdf(light, it.p));
+                result += s.weight * scene.emission(light, swl) *
+                          device::mis_weight(s.pdf * frac_bsdf, emitter_pdf * frac_light) *
+                          (1.f / float(_bsdf_samples));
+              };
+            }
             if (scene.has_environment()) {
               $if (!found) {
                 Float3 d = normalize(wo);

@@ -57,12 +57,17 @@ public:
           }
           $break;
         };
-        $if (it.is_emitter()) {
-          Float emitter_pdf = 0.f;
-          $if (!previous_delta) { emitter_pdf = scene.emitter_pdf(it, previous_p); };
-          Float3 L = scene.emission(it, swl);
-          result += throughput * L * device::mis_weight(previous_pdf, emitter_pdf);
-        };
+        // Only non-delta emitters can be hit: where every light is delta
+        // (point, spot, directional, projector, directionalarea) no hit
+        // emits and no MIS code is recorded.
+        if (scene.has_non_delta_lights()) {
+          $if (it.is_emitter()) {
+            Float emitter_pdf = 0.f;
+            $if (!previous_delta) { emitter_pdf = scene.emitter_pdf(it, previous_p); };
+            Float3 L = scene.emission(it, swl);
+            result += throughput * L * device::mis_weight(previous_pdf, emitter_pdf);
+          };
+        }
         if (max_depth() > 0) {
           $if (depth + 1u >= static_cast<uint32_t>(max_depth())) { $break; };
         }
@@ -85,9 +90,11 @@ public:
             $if (emitter.visible) {
               Float3 wo = it.shading.to_local(emitter.sample.wo);
               Float3 f = bsdf.evaluate(wi, wo, TransportMode::RADIANCE);
-              Float bsdf_pdf = bsdf.pdf(wi, wo, TransportMode::RADIANCE);
-              Float mis = ite(emitter.sample.delta, 1.f,
-                              device::mis_weight(emitter.sample.pdf, bsdf_pdf));
+              Float mis = 1.f;
+              if (scene.has_non_delta_lights()) {
+                Float bsdf_pdf = bsdf.pdf(wi, wo, TransportMode::RADIANCE);
+                mis = ite(emitter.sample.delta, 1.f, device::mis_weight(emitter.sample.pdf, bsdf_pdf));
+              }
               result += throughput * f * emitter.sample.L * (mis / emitter.sample.pdf);
             };
           }

@@ -114,6 +114,15 @@ TEST(DeltaLights, DirectionalIrradianceIsEverywhereTheSame) {
                 std::string(device->backend_name()).c_str(), worst);
     EXPECT_LT(worst, 1e-4) << device->backend_name();
   }
+  // direct with 4 light samples per shading point averages them (Mitsuba's
+  // weighs a delta light's samples by 1 each: 4 times too bright).
+  std::string direct = plane_under(light, 4);
+  direct.replace(direct.find(R"(<integrator type="path"><integer name="max_depth" value="2"/></integrator>)"),
+                 std::string(R"(<integrator type="path"><integer name="max_depth" value="2"/></integrator>)").size(),
+                 R"(<integrator type="direct"><integer name="emitter_samples" value="4"/></integrator>)");
+  std::unique_ptr<Scene> direct_scene = scene_from(direct);
+  RenderResult direct_result = render_scene(cpu(), *direct_scene);
+  EXPECT_NEAR(direct_result.pixels[0], expected, 1e-4 * expected) << "direct, 4 emitter samples";
   // to_world's +z is the direction.
   std::unique_ptr<Scene> scene = scene_from(plane_under(R"(<emitter type="directional">
       <rgb name="irradiance" value="3"/><transform name="to_world">
