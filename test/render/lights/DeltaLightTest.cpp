@@ -1,4 +1,4 @@
-//===- DeltaLightTest.cpp - spot and directional lights against closed forms ===//
+//===- DeltaLightTest.cpp - delta lights against closed forms ---------------===//
 //
 // A diffuse plane of albedo a at z = 0 seen from above by an orthographic
 // camera over [-1, 1]^2, lit by one delta light; the plane reflects
@@ -10,7 +10,10 @@
 //   tan theta = r / h, f = 1 inside b, falling linearly in theta to 0 at c
 //   (Mitsuba's falloff_curve); each pixel against a 16 x 16 quadrature of
 //   E over its footprint;
-// - directional with irradiance E along d: E (-d . n) everywhere.
+// - directional with irradiance E along d: E (-d . n) everywhere (also
+//   through `direct` with 4 emitter samples, which averages them);
+// - directionalarea: a rectangle emitting by it renders as when it does
+//   not emit (delta in direction: unseen, as in Mitsuba's path tracer).
 //
 // On every backend; bad parameters are located errors.
 //
