@@ -6,6 +6,8 @@
 //
 //===----------------------------------------------------------------------===//
 
+#include "positioned.h"
+
 #include "luisa/render/base/device_scene.h"
 #include "luisa/render/base/light.h"
 #include "luisa/render/base/scene.h"
@@ -44,14 +46,8 @@ public:
                              const device::DeviceScene &) const override {
     Float3 position = parameters.read_float3();
     Float3 intensity = parameters.read_float3();
-    Float3 d = position - ref.p;
-    Float distance_squared = dot(d, d);
-    Float distance = sqrt(distance_squared);
-    device::LightSample result;
-    result.wo = d / distance;
-    result.distance = distance;
-    result.pdf = cast<float>(distance_squared > 0.f);
-    result.L = intensity / distance_squared;
+    device::LightSample result = sample_towards(position, ref);
+    result.L = intensity / (result.distance * result.distance);
     return result;
   }
 

@@ -18,6 +18,7 @@
 //
 //===----------------------------------------------------------------------===//
 
+#include "positioned.h"
 #include "../cameras/projective.h"
 
 #include "luisa/render/base/device_scene.h"
@@ -49,11 +50,7 @@ public:
     check_no_scale(props, to_world);
     double3 p = to_world.apply_point(double3{0.0, 0.0, 0.0});
     _position = float3{float(p.x), float(p.y), float(p.z)};
-    Transform to_local = to_world.inverse();
-    for (int c = 0; c < 3; ++c) {
-      double3 column = to_local.apply_vector(double3{c == 0 ? 1.0 : 0.0, c == 1 ? 1.0 : 0.0, c == 2 ? 1.0 : 0.0});
-      _to_local[c] = float3{float(column.x), float(column.y), float(column.z)};
-    }
+    _to_local = to_local_columns(to_world);
   }
 
   [[nodiscard]] bool is_delta() const noexcept override { return true; }
@@ -85,10 +82,9 @@ public:
     Float u_factor = parameters.read_float();
     Float v_factor = parameters.read_float();
     UInt texture = parameters.read_texture();
-    Float3 d = position - ref.p;
-    Float distance_squared = dot(d, d);
-    Float distance = sqrt(distance_squared);
-    Float3 leaving = -d;
+    device::LightSample result = sample_towards(position, ref);
+    Float distance = result.distance;
+    Float3 leaving = -result.wo * distance;
     Float3 local = leaving.x * column0 + leaving.y * column1 + leaving.z * column2;
     Float z = max(local.z, 1e-20f);
     Float2 uv = make_float2(0.5f - u_factor * local.x / z, 0.5f - v_factor * local.y / z);
@@ -100,10 +96,6 @@ public:
       Float cos_theta = z / max(distance, 1e-20f);
       value = scene.evaluate_texture(texture, at, swl).xyz() * scale / (z * z * cos_theta);
     };
-    device::LightSample result;
-    result.wo = d / distance;
-    result.distance = distance;
-    result.pdf = cast<float>(distance_squared > 0.f);
     result.L = value;
     return result;
   }
@@ -112,7 +104,7 @@ private:
   const Texture *_irradiance = nullptr;
   float _scale = 1.f, _aspect = 1.f, _tan_half_fov = 1.f;
   float3 _position;
-  float3 _to_local[3];
+  std::array<float3, 3> _to_local;
 };
 
 } // namespace luisa::render

@@ -16,6 +16,8 @@
 //
 //===----------------------------------------------------------------------===//
 
+#include "positioned.h"
+
 #include "luisa/render/base/device_scene.h"
 #include "luisa/render/base/light.h"
 #include "luisa/render/base/scene.h"
@@ -47,13 +49,9 @@ public:
     Transform to_world = props.get_transform("to_world", Transform{});
     double3 p = to_world.apply_point(double3{0.0, 0.0, 0.0});
     _position = float3{float(p.x), float(p.y), float(p.z)};
-    // World to the light's frame: the columns of the inverse's linear part
-    // (normalised per lookup, so that a scale in to_world does not matter).
-    Transform to_local = to_world.inverse();
-    for (int c = 0; c < 3; ++c) {
-      double3 column = to_local.apply_vector(double3{c == 0 ? 1.0 : 0.0, c == 1 ? 1.0 : 0.0, c == 2 ? 1.0 : 0.0});
-      _to_local[c] = float3{float(column.x), float(column.y), float(column.z)};
-    }
+    // World to the light's frame (normalised per lookup, so that a scale in
+    // to_world does not matter).
+    _to_local = to_local_columns(to_world);
   }
 
   [[nodiscard]] bool is_delta() const noexcept override { return true; }
@@ -97,13 +95,8 @@ public:
     Float cutoff = parameters.read_float();
     Float inv_transition = parameters.read_float();
     Float uv_factor = parameters.read_float();
-    Float3 d = position - ref.p;
-    Float distance_squared = dot(d, d);
-    Float distance = sqrt(distance_squared);
-    device::LightSample result;
-    result.wo = d / distance;
-    result.distance = distance;
-    result.pdf = cast<float>(distance_squared > 0.f);
+    device::LightSample result = sample_towards(position, ref);
+    Float distance_squared = result.distance * result.distance;
     // The direction leaving the light towards the receiver, in its frame.
     Float3 leaving = -result.wo;
     Float3 local = normalize(leaving.x * column0 + leaving.y * column1 + leaving.z * column2);
@@ -125,7 +118,7 @@ public:
 private:
   float3 _position;
   float3 _intensity;
-  float3 _to_local[3];
+  std::array<float3, 3> _to_local;
   float _cutoff = 0.f, _beam = 0.f;
   const Texture *_texture = nullptr;
 };
