@@ -370,8 +370,6 @@ double3 MicrofacetDistribution::sample_visible(double3 wi, double2 u) const {
   return luisa::normalize(double3{-x, -y, 1.0});
 }
 
-namespace {
-
 /// Gauss-Legendre nodes and weights on [0, 1] (Newton on P_n, Golub-Welsch
 /// initial guesses).
 void gauss_legendre(int n, std::vector<double> &x, std::vector<double> &w) {
@@ -396,6 +394,8 @@ void gauss_legendre(int n, std::vector<double> &x, std::vector<double> &w) {
     w[i] = 1.0 / ((1.0 - z * z) * dp * dp);
   }
 }
+
+namespace {
 
 template <typename F>
 double integrate_visible(const MicrofacetDistribution &distribution, double cos_theta_i, int order,

@@ -29,6 +29,8 @@
 
 #pragma once
 
+#include <vector>
+
 #include "luisa/render/base/interaction.h"
 
 #include <luisa/core/basic_types.h>
@@ -153,6 +155,10 @@ private:
                                             double cos_theta_i, double eta, int order);
 [[nodiscard]] double microfacet_transmittance(const MicrofacetDistribution &distribution,
                                               double cos_theta_i, double eta, int order);
+
+/// Gauss-Legendre nodes and weights on [0, 1] (the quadrature above and
+/// the tests' references use it).
+void gauss_legendre(int n, std::vector<double> &x, std::vector<double> &w);
 
 } // namespace host
 } // namespace luisa::render

@@ -141,30 +141,6 @@ double seconds_since(std::chrono::steady_clock::time_point t) {
 
 // --- a chi-square test in a small window -------------------------------------
 
-/// Gauss-Legendre nodes and weights on [0, 1].
-void gauss_legendre(int n, std::vector<double> &x, std::vector<double> &w) {
-  x.resize(n);
-  w.resize(n);
-  for (int i = 0; i < n; ++i) {
-    double z = std::cos(std::numbers::pi * (i + 0.75) / (n + 0.5)), dp = 1.0;
-    for (int k = 0; k < 100; ++k) {
-      double p0 = 1.0, p1 = z;
-      for (int j = 2; j <= n; ++j) {
-        double p2 = ((2.0 * j - 1.0) * z * p1 - (j - 1.0) * p0) / j;
-        p0 = p1;
-        p1 = p2;
-      }
-      dp = n * (z * p1 - p0) / (z * z - 1.0);
-      double dz = p1 / dp;
-      z -= dz;
-      if (std::abs(dz) < 1e-15)
-        break;
-    }
-    x[i] = 0.5 * (1.0 - z);
-    w[i] = 1.0 / ((1.0 - z * z) * dp * dp);
-  }
-}
-
 /// A window of the gnomonic plane tangent at `center`: x along the
 /// horizontal e1, y along e2 (upward), [x0, x1] x [y0, y1].
 struct Window {
@@ -219,7 +195,7 @@ ChiSquareResult local_chi_square(BsdfProbe &probe, float3 wi, double3 center, Wi
   }
   auto integrate = [&](int order) {
     std::vector<double> x, w;
-    gauss_legendre(order, x, w);
+    host::gauss_legendre(order, x, w);
     std::vector<float3> wi_list, wo_list;
     std::vector<double> weights;
     double hx = (window.x1 - window.x0) / B, hy = (window.y1 - window.y0) / B;
@@ -488,7 +464,7 @@ TEST(Microfacet, HostDistributionIsNormalizedAndQuadratureConverges) {
         // agree): quadrature over m in (theta^2, phi), refined near the pole.
         double3 wi{std::sqrt(1.0 - mu * mu), 0.0, mu};
         std::vector<double> x, w;
-        gauss_legendre(400, x, w);
+        host::gauss_legendre(400, x, w);
         double sum = 0.0;
         for (int i = 0; i < 400; ++i)
           for (int j = 0; j < 400; ++j) {
