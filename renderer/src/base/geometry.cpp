@@ -64,6 +64,7 @@ public:
     MeshPoint m = evaluate(heap, record, hit.primitive, hit.barycentrics.x, hit.barycentrics.y);
     it.p = m.p;
     it.uv = m.uv;
+    it.barycentrics = hit.barycentrics;
     finish_normals(record, it, m.ng, m.ns, m.dp_du, m.dp_dv);
   }
 
@@ -83,8 +84,11 @@ public:
                   (remainder - threshold) / (1.f - threshold));
     v = clamp(v, 0.f, 0x1.fffffep-1f);
     Float su = sqrt(v);
-    MeshPoint m = evaluate(heap, record, triangle, su * (1.f - u.y), su * u.y);
+    Float b1 = su * (1.f - u.y), b2 = su * u.y;
+    MeshPoint m = evaluate(heap, record, triangle, b1, b2);
     ShapeSample s;
+    s.primitive = triangle;
+    s.barycentrics = make_float2(b1, b2);
     s.p = m.p;
     s.n = m.ns;
     $if ((record.flags & instance_flags::FLIP_NORMALS) != 0u) { s.n = -s.n; };
@@ -179,6 +183,7 @@ public:
     }
     it.p = transform_point(record.to_world, p);
     it.uv = hit.barycentrics;
+    it.barycentrics = hit.barycentrics;
     Float3 ng = transform_normal(record.normal_to_world, n);
     finish_normals(record, it, ng, ng, transform_vector(record.to_world, dp_du),
                    transform_vector(record.to_world, dp_dv));
@@ -208,6 +213,8 @@ public:
       uv = make_float2(u.y, u.x);
     }
     ShapeSample s;
+    s.primitive = 0u;
+    s.barycentrics = uv;
     s.p = transform_point(record.to_world, p);
     s.n = transform_normal(record.normal_to_world, n);
     $if ((record.flags & instance_flags::FLIP_NORMALS) != 0u) { s.n = -s.n; };

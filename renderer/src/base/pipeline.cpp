@@ -217,6 +217,8 @@ struct Pipeline::Impl final : public device::DeviceScene, public EncoderContext 
   std::vector<const Texture *> textures;
   std::map<const Light *, uint32_t> emitter_instances;
   std::map<const Material *, uint32_t> material_indices;
+  std::vector<uint32_t> instance_mesh_slots; // per instance (meshes only)
+  std::map<std::string, std::optional<uint32_t>> attribute_tables;
 
   // Rendering.
   std::vector<std::string> channel_names; // the integrator's, then "A" with an rgba film
@@ -275,6 +277,51 @@ struct Pipeline::Impl final : public device::DeviceScene, public EncoderContext 
     device_bytes += buffer.size_bytes();
     word_buffers.push_back(std::move(buffer));
     return slot;
+  }
+  std::optional<uint32_t> mesh_attribute_table(std::string_view name) override {
+    auto cached = attribute_tables.find(std::string{name});
+    if (cached != attribute_tables.end())
+      return cached->second;
+    const std::vector<ShapeInstance> &instances = scene.instances();
+    std::vector<uint32_t> table(instances.size() * 3u, ~0u);
+    std::map<const MeshData *, uint32_t> value_slots;
+    bool any = false;
+    for (size_t i = 0; i < instances.size(); ++i) {
+      const MeshData *mesh = instances[i].mesh.get();
+      if (!mesh || instances[i].kind != GeometryKind::MESH)
+        continue;
+      std::vector<float> values;
+      bool per_face = false;
+      if (const MeshAttribute *a = mesh->attribute(name)) {
+        per_face = a->per_face();
+        size_t n = a->values.size() / std::max<uint32_t>(a->dimension, 1u);
+        values.resize(n * 3);
+        for (size_t k = 0; k < n; ++k)
+          for (size_t c = 0; c < 3; ++c)
+            values[k * 3 + c] = a->values[k * a->dimension + std::min<size_t>(c, a->dimension - 1)];
+      } else if (name == "vertex_color" && !mesh->colors.empty()) {
+        for (float3 c : mesh->colors)
+          values.insert(values.end(), {c.x, c.y, c.z});
+      } else {
+        continue;
+      }
+      auto slot = value_slots.find(mesh);
+      if (slot == value_slots.end()) {
+        std::vector<uint32_t> bits(values.size());
+        for (size_t k = 0; k < values.size(); ++k)
+          bits[k] = std::bit_cast<uint32_t>(values[k]);
+        slot = value_slots.emplace(mesh, buffer_slot(bits)).first;
+      }
+      table[i * 3] = slot->second;
+      table[i * 3 + 1] = per_face ? 1u : 0u;
+      table[i * 3 + 2] = instance_mesh_slots[i] + mesh_slots::TRIANGLES;
+      any = true;
+    }
+    std::optional<uint32_t> result;
+    if (any)
+      result = buffer_slot(table);
+    attribute_tables.emplace(std::string{name}, result);
+    return result;
   }
   BoundingSphere scene_bounds() override {
     if (!bounds)
@@ -371,7 +418,9 @@ void Pipeline::Impl::build() {
     size_t slots = 256;
     for (const ShapeInstance &instance : instances)
       if (instance.mesh) {
-        slots += distinct.insert(instance.mesh.get()).second ? mesh_slots::COUNT : 0u;
+        if (distinct.insert(instance.mesh.get()).second)
+          slots += mesh_slots::COUNT + instance.mesh->attributes.size() +
+                   (instance.mesh->colors.empty() ? 0u : 1u);
         slots += instance.emitter ? 1u : 0u;
       }
     // An environment map's image and sampling distribution.
@@ -446,6 +495,8 @@ void Pipeline::Impl::build() {
         it = mesh_of.emplace(&mesh, std::pair{slot, meshes.size() - 1}).first;
       }
       r.mesh_slot = it->second.first;
+      instance_mesh_slots.resize(instances.size(), ~0u);
+      instance_mesh_slots[i] = r.mesh_slot;
       r.triangle_count = static_cast<uint32_t>(mesh.triangles.size());
       if (!mesh.normals.empty())
         r.flags |= instance_flags::HAS_NORMALS;
@@ -756,6 +807,8 @@ device::ShapeSample Pipeline::Impl::sample_shape(Expr<uint> instance, Expr<float
     result.n = s.n;
     result.uv = s.uv;
     result.pdf = s.pdf;
+    result.primitive = s.primitive;
+    result.barycentrics = s.barycentrics;
   });
   return result;
 }

@@ -64,8 +64,10 @@ public:
     at.p = s.p;
     at.ng = s.n;
     at.uv = s.uv;
+    at.barycentrics = s.barycentrics;
     at.wi = -wo;
     at.instance = instance;
+    at.primitive = s.primitive;
     result.L = ite(result.pdf > 0.f, scene.evaluate_texture(radiance, at, swl).xyz(),
                    make_float3(0.f));
     return result;

@@ -35,9 +35,19 @@
 namespace luisa::render {
 
 size_t MeshData::memory_bytes() const noexcept {
-  return positions.size() * sizeof(float3) + normals.size() * sizeof(float3) +
-         uvs.size() * sizeof(float2) + colors.size() * sizeof(float3) +
-         triangles.size() * sizeof(compute::Triangle);
+  size_t bytes = positions.size() * sizeof(float3) + normals.size() * sizeof(float3) +
+                 uvs.size() * sizeof(float2) + colors.size() * sizeof(float3) +
+                 triangles.size() * sizeof(compute::Triangle);
+  for (const MeshAttribute &a : attributes)
+    bytes += a.values.size() * sizeof(float);
+  return bytes;
+}
+
+const MeshAttribute *MeshData::attribute(std::string_view name) const noexcept {
+  for (const MeshAttribute &a : attributes)
+    if (a.name == name)
+      return &a;
+  return nullptr;
 }
 
 namespace {

@@ -30,6 +30,13 @@
 //    triangulate polygons as fans (c0, c1, c2), (c0, c2, c3), ..., and a
 //    face of fewer than three corners makes no triangle. Degenerate
 //    triangles are kept.
+//  - Further vertex and face properties become mesh attributes (the
+//    `mesh_attribute` texture) as Mitsuba groups them: face colours
+//    (r g b, red green blue) are "face_color", decoded as vertex colours
+//    are; consecutive {prefix}_{x y z | r g b | 0 1 2 | 1 2 3} make
+//    "vertex_<prefix>" / "face_<prefix>" of 3 components ("_color"
+//    appended for r g b), a lone {prefix}_x one of 1; a polygon's face
+//    values go to each triangle of its fan.
 //  - Other properties (lists included) and other elements are skipped.
 //    Content after the last element is an error, as in Mitsuba (trailing
 //    white space is allowed in ASCII files).
@@ -655,6 +662,67 @@ private:
     return false;
   }
 
+  /// Mitsuba's grouping of the further properties of an element into
+  /// attributes (ply.h, find_other_fields): consecutive scalar properties
+  /// {prefix}_{x,y,z}, _{r,g,b}, _{0,1,2} or _{1,2,3} (or just the first of
+  /// them) make "<kind>_<prefix>" of 3 (or 1) components, "_color" appended
+  /// for r, g, b; other properties are skipped, as are a prefix seen before,
+  /// a broken sequence and a group of 2 or 4.
+  struct AttributePlan {
+    std::string name;
+    std::vector<int> properties;
+    bool color = false; // integer values are normalized and sRGB-decoded
+  };
+  std::vector<AttributePlan> plan_attributes(const PlyElement &element, const std::string &kind,
+                                             const std::vector<std::string> &reserved) const {
+    std::vector<AttributePlan> plans;
+    static constexpr const char *postfixes[4] = {"xr01", "yg12", "zb23", "wa34"};
+    std::vector<std::string> seen;
+    std::string prefix;
+    int category = -1;
+    std::vector<int> group;
+    auto flush = [&] {
+      if (category >= 0 && (group.size() == 1 || group.size() == 3)) {
+        plans.push_back({kind + prefix + (category == 1 ? "_color" : ""), group, false});
+        seen.push_back(prefix);
+      }
+      category = -1;
+      group.clear();
+    };
+    for (size_t k = 0; k < element.properties.size(); ++k) {
+      const PlyProperty &property = element.properties[k];
+      if (property.list || std::find(reserved.begin(), reserved.end(), property.name) != reserved.end())
+        continue;
+      size_t at = property.name.find_last_of('_');
+      if (at == std::string::npos || property.name.size() - at != 2) {
+        flush();
+        continue;
+      }
+      std::string p = property.name.substr(0, at);
+      char postfix = property.name.back();
+      if (category >= 0 && p != prefix)
+        flush();
+      if (category < 0) {
+        if (std::find(seen.begin(), seen.end(), p) != seen.end())
+          continue;
+        const char *first = std::strchr(postfixes[0], postfix);
+        if (!first || postfix == '\0')
+          continue;
+        category = int(first - postfixes[0]);
+        prefix = p;
+      } else if (group.size() >= 4 || postfix != postfixes[group.size()][category]) {
+        // A broken sequence: the attribute is dropped.
+        seen.push_back(prefix);
+        category = -1;
+        group.clear();
+        continue;
+      }
+      group.push_back(int(k));
+    }
+    flush();
+    return plans;
+  }
+
   size_t decode_vertices(size_t e, const PlyElement &element, size_t offset) {
     std::array<int, 3> position{}, normal{}, color{};
     std::array<int, 2> uv{};
@@ -694,6 +762,17 @@ private:
     if (has_colors)
       for (size_t c = 0; c < 3; ++c)
         add(color[c], _mesh.colors, c);
+    const std::vector<std::string> reserved = {
+        "x", "y", "z", "nx", "ny", "nz", "u", "v", "texture_u", "texture_v", "s", "t",
+        "r", "g", "b", "a", "red", "green", "blue", "alpha"};
+    for (const AttributePlan &plan : plan_attributes(element, "vertex_", reserved)) {
+      MeshAttribute &a = _mesh.attributes.emplace_back();
+      a.name = plan.name;
+      a.dimension = uint32_t(plan.properties.size());
+      a.values.resize(count * a.dimension);
+      for (size_t c = 0; c < plan.properties.size(); ++c)
+        columns.push_back({plan.properties[c], a.values.data() + c, a.dimension});
+    }
 
     // Record offsets, kept only where lists make them vary, for messages.
     std::vector<size_t> record_offsets;
@@ -786,6 +865,12 @@ private:
       return uint64_t(raw) < _vertex_count;
     };
     uint64_t f = 0;
+    // Face attributes: which property feeds which attribute component.
+    std::vector<std::pair<size_t, size_t>> feeds(element.properties.size(), {~size_t(0), 0});
+    for (size_t a = 0; a < _face_plans.size(); ++a)
+      for (size_t c = 0; c < _face_plans[a].properties.size(); ++c)
+        feeds[size_t(_face_plans[a].properties[c])] = {a, c};
+    std::vector<float> face_values(element.properties.size(), 0.f);
     if (element.properties.size() == 1) {
       // The common layout: nothing but the list, mostly triangles.
       for (; f < element.count; ++f) {
@@ -814,6 +899,8 @@ private:
           } else {
             if (_data.size - offset < type_size(property.type))
               _data.truncated(e, element, f, offset);
+            if (feeds[k].first != ~size_t(0))
+              face_values[k] = float(load_as_double(property.type, _data.bytes + offset, Swap));
             offset += type_size(property.type);
           }
           continue;
@@ -842,6 +929,17 @@ private:
         }
         offset += size_t(n) * sizeof(I);
       }
+      // The face's attribute values, once per triangle of its fan.
+      if (!_face_plans.empty()) {
+        size_t made = _mesh.triangles.size() - _face_attribute_triangles;
+        for (size_t a = 0; a < _face_plans.size(); ++a) {
+          MeshAttribute &attribute = _mesh.attributes[_face_attribute_first + a];
+          for (size_t t = 0; t < made; ++t)
+            for (int property : _face_plans[a].properties)
+              attribute.values.push_back(face_values[size_t(property)]);
+        }
+        _face_attribute_triangles = _mesh.triangles.size();
+      }
     }
     return offset;
   }
@@ -861,7 +959,25 @@ private:
     if (element.count > (_data.size - offset) / min_size)
       _data.truncated(e, element, (_data.size - offset) / min_size, _data.size);
     _mesh.triangles.reserve(size_t(element.count));
-    return with_type(indices.type, [&]<typename I>() -> size_t {
+    // Face colours (r, g, b or red, green, blue) and Mitsuba's other
+    // attribute groups.
+    _face_plans.clear();
+    std::array<int, 3> color{};
+    if (find_all<3>(element, {{"r", "g", "b"}, {"red", "green", "blue"}}, color))
+      _face_plans.push_back({"face_color", {color[0], color[1], color[2]}, true});
+    const std::vector<std::string> reserved = {indices.name, "r", "g", "b", "a", "red", "green",
+                                               "blue", "alpha"};
+    for (AttributePlan &plan : plan_attributes(element, "face_", reserved))
+      _face_plans.push_back(std::move(plan));
+    _face_attribute_first = _mesh.attributes.size();
+    _face_attribute_triangles = _mesh.triangles.size();
+    for (const AttributePlan &plan : _face_plans) {
+      MeshAttribute &a = _mesh.attributes.emplace_back();
+      a.name = plan.name;
+      a.dimension = uint32_t(plan.properties.size());
+      a.values.reserve(size_t(element.count) * a.dimension);
+    }
+    size_t end = with_type(indices.type, [&]<typename I>() -> size_t {
       if constexpr (std::is_integral_v<I>) {
         return _data.swap ? decode_faces_as<I, true>(e, element, size_t(list), offset)
                           : decode_faces_as<I, false>(e, element, size_t(list), offset);
@@ -869,6 +985,21 @@ private:
         return offset; // excluded above
       }
     });
+    // Integer colours as the vertex colours: normalized, then sRGB-decoded.
+    for (size_t a = 0; a < _face_plans.size(); ++a) {
+      if (!_face_plans[a].color)
+        continue;
+      MeshAttribute &attribute = _mesh.attributes[_face_attribute_first + a];
+      for (size_t c = 0; c < 3; ++c) {
+        PlyType type = element.properties[size_t(_face_plans[a].properties[c])].type;
+        if (!is_integer(type))
+          continue;
+        float scale = float(1.0 / type_max(type));
+        for (size_t i = c; i < attribute.values.size(); i += 3)
+          attribute.values[i] = mesh_io::srgb_to_linear(attribute.values[i] * scale);
+      }
+    }
+    return end;
   }
 
   const std::filesystem::path &_path;
@@ -876,6 +1007,10 @@ private:
   PlyData &_data;
   uint64_t _vertex_count = 0;
   MeshData _mesh;
+  /// The face element's attributes (decode_faces), the first of them in
+  /// _mesh.attributes, and the triangles made before the current face.
+  std::vector<AttributePlan> _face_plans;
+  size_t _face_attribute_first = 0, _face_attribute_triangles = 0;
 };
 
 } // namespace

@@ -20,6 +20,8 @@
 //
 //===----------------------------------------------------------------------===//
 
+#include "scalar_parameter.h"
+
 #include "luisa/render/base/device_scene.h"
 #include "luisa/render/base/material.h"
 #include "luisa/render/base/scene.h"
@@ -93,7 +95,7 @@ private:
 class BlendMaterial final : public Material {
 public:
   BlendMaterial(SceneLoader &loader, const Properties &props) : Material{props} {
-    _weight = loader.load_texture(props, "weight", std::nullopt);
+    _weight = {loader, props, "weight", std::nullopt};
     std::vector<const NodeDesc *> nested = props.nodes(NodeKind::BSDF);
     if (nested.size() != 2)
       props.error("blendbsdf takes two nested BSDFs, not " + std::to_string(nested.size()));
@@ -108,8 +110,7 @@ public:
     return "blendbsdf(" + _bsdf[0]->model() + "," + _bsdf[1]->model() + ")";
   }
   void encode(ParameterEncoder &encoder) const override {
-    encoder.write_texture(_weight);
-    encoder.write(_weight->is_constant() ? 0u : 1u);
+    _weight.encode(encoder);
     _bsdf[0]->encode(encoder);
     _bsdf[1]->encode(encoder);
   }
@@ -117,19 +118,14 @@ public:
                                         const device::SurfaceInteraction &it,
                                         const device::SampledWavelengths &swl,
                                         const device::DeviceScene &scene) const override {
-    Float3 v = scene.evaluate_texture(parameters.read_texture(), it, swl).xyz();
-    Bool luminance = parameters.read_uint() != 0u;
-    // Mitsuba's eval_1: a bitmap's luminance, a constant colour's mean.
-    Float scalar = ite(luminance, 0.212671f * v.x + 0.715160f * v.y + 0.072169f * v.z,
-                       (v.x + v.y + v.z) * (1.f / 3.f));
-    Float weight = clamp(scalar, 0.f, 1.f);
+    Float weight = clamp(device::read_scalar_parameter(parameters, scene, it, swl), 0.f, 1.f);
     auto first = _bsdf[0]->closure(parameters, it, swl, scene);
     auto second = _bsdf[1]->closure(parameters, it, swl, scene);
     return std::make_unique<BlendBSDF>(weight, std::move(first), std::move(second));
   }
 
 private:
-  const Texture *_weight = nullptr;
+  ScalarParameter _weight;
   const Material *_bsdf[2] = {nullptr, nullptr};
 };
 

@@ -20,6 +20,8 @@
 //
 //===----------------------------------------------------------------------===//
 
+#include "scalar_parameter.h"
+
 #include "luisa/render/base/device_scene.h"
 #include "luisa/render/base/material.h"
 #include "luisa/render/base/scene.h"
@@ -77,7 +79,7 @@ private:
 class MaskMaterial final : public Material {
 public:
   MaskMaterial(SceneLoader &loader, const Properties &props) : Material{props} {
-    _opacity = loader.load_texture(props, "opacity", float3{0.5f, 0.5f, 0.5f});
+    _opacity = {loader, props, "opacity", 0.5f};
     std::vector<const NodeDesc *> nested = props.nodes(NodeKind::BSDF);
     if (nested.size() != 1)
       props.error("mask takes exactly one nested BSDF, not " + std::to_string(nested.size()));
@@ -89,26 +91,20 @@ public:
   }
   [[nodiscard]] std::string model() const override { return "mask(" + _nested->model() + ")"; }
   void encode(ParameterEncoder &encoder) const override {
-    encoder.write_texture(_opacity);
-    encoder.write(_opacity->is_constant() ? 0u : 1u);
+    _opacity.encode(encoder);
     _nested->encode(encoder);
   }
   std::unique_ptr<device::BSDF> closure(device::ParameterReader &parameters,
                                         const device::SurfaceInteraction &it,
                                         const device::SampledWavelengths &swl,
                                         const device::DeviceScene &scene) const override {
-    Float3 v = scene.evaluate_texture(parameters.read_texture(), it, swl).xyz();
-    Bool luminance = parameters.read_uint() != 0u;
-    // Mitsuba's eval_1: a bitmap's luminance, a constant colour's mean.
-    Float scalar = ite(luminance, 0.212671f * v.x + 0.715160f * v.y + 0.072169f * v.z,
-                       (v.x + v.y + v.z) * (1.f / 3.f));
-    Float opacity = clamp(scalar, 0.f, 1.f);
+    Float opacity = clamp(device::read_scalar_parameter(parameters, scene, it, swl), 0.f, 1.f);
     auto nested = _nested->closure(parameters, it, swl, scene);
     return std::make_unique<MaskBSDF>(opacity, std::move(nested));
   }
 
 private:
-  const Texture *_opacity = nullptr;
+  ScalarParameter _opacity;
   const Material *_nested = nullptr;
 };
 

@@ -14,9 +14,10 @@
 //   z is scaled by 1.1 and renormalized (a sampler off at grazing angles only).
 //
 // Each chi-square configuration of the material tests (diffuse, plastic,
-// roughdiffuse, mask, blendbsdf, and of the microfacet models
-// roughconductor, roughdielectric and roughplastic the whole-sphere ones:
-// GGX and Beckmann, anisotropic, all normals, both sides of IORs 1.5 and 3)
+// roughdiffuse, mask, blendbsdf, principled and principledthin, and of the
+// microfacet models roughconductor, roughdielectric and roughplastic the
+// whole-sphere ones: GGX and Beckmann, anisotropic, all normals, both sides
+// of IORs 1.5 and 3)
 // must fail under the mutations that apply to
 // it, on the cpu backend (the mutations test the test, not the backends):
 // the chi-square test, or the share of smooth-lobe samples against the pdf's
@@ -194,6 +195,24 @@ TEST(SamplerMutation, EveryChiSquareConfigurationCatchesItsMutations) {
            <float name="alpha" value="0.3"/><float name="int_ior" value="1.9"/>
            <rgb name="diffuse_reflectance" value="0.1, 0.27, 0.36"/></bsdf>)",
        {"warp", "lobe", "grazing"}, {1.f, 0.5f, 1e-4f}},
+      // principled and principledthin (PrincipledTest's whole-sphere grid).
+      {"principled default", R"(<bsdf type="principled"/>)", {"warp", "lobe", "grazing"}, {1.f, 0.5f, 1e-4f}},
+      {"principled anisotropic 1 clearcoat", R"(<bsdf type="principled"><float name="roughness" value="0.4"/>
+           <float name="anisotropic" value="1"/><float name="clearcoat" value="1"/>
+           <float name="clearcoat_gloss" value="0.5"/><float name="spec_tint" value="0.6"/></bsdf>)",
+       {"warp", "lobe", "grazing"}, {1.f, 0.5f, 1e-4f}},
+      {"principled glass eta 1.5", R"(<bsdf type="principled"><float name="roughness" value="0.5"/>
+           <float name="spec_trans" value="0.9"/><float name="eta" value="1.5"/></bsdf>)",
+       {"warp", "grazing"}, {1.f, 0.5f, 1e-4f, -1.f, -1e-4f}},
+      // From inside at grazing incidence every facet reflects totally (as
+      // for roughdielectric): "lobe" is no mutation there.
+      {"principled glass eta 1.5 (lobe)", R"(<bsdf type="principled"><float name="roughness" value="0.5"/>
+           <float name="spec_trans" value="0.9"/><float name="eta" value="1.5"/></bsdf>)",
+       {"lobe"}, {1.f, 0.5f, 1e-4f, -1.f}},
+      {"principledthin anisotropic 1 roughness 1", R"(<bsdf type="principledthin"><float name="roughness" value="1"/>
+           <float name="anisotropic" value="1"/><float name="spec_trans" value="0.7"/><float name="sheen" value="0.5"/>
+           <float name="flatness" value="0.5"/><float name="diff_trans" value="0.5"/></bsdf>)",
+       {"warp", "lobe", "grazing"}, {1.f, 0.5f, 1e-4f, -0.5f, -1e-4f}},
   };
   for (const Case &c : cases)
     for (const std::string &m : c.mutations) {

@@ -4,6 +4,8 @@
 
 #include "support/render_support.h"
 
+#include "../../../renderer/src/materials/microfacet.h"
+
 #include <luisa/core/math.h>
 #include <luisa/render/base/device_scene.h>
 #include <luisa/dsl/syntax.h>
@@ -527,6 +529,125 @@ RobustnessResult robustness(BsdfProbe &probe, size_t n) {
   char text[200];
   std::snprintf(text, sizeof text, "%s: %zu values from %zu inputs, %zu not finite, %zu negative",
                 probe.bsdf().name.c_str(), r.values, n, r.nonfinite, r.negative);
+  r.summary = text;
+  return r;
+}
+
+ChiSquareResult local_chi_square(BsdfProbe &probe, float3 wi, double3 center, Window window,
+                                 size_t sample_count, int test_count) {
+  constexpr int B = 24;
+  double3 c = center * (1.0 / std::sqrt(luisa::dot(center, center)));
+  double3 helper = std::abs(c.z) < 0.9 ? double3{0.0, 0.0, 1.0} : double3{1.0, 0.0, 0.0};
+  double3 e1 = luisa::cross(helper, c);
+  e1 = e1 * (1.0 / std::sqrt(luisa::dot(e1, e1)));
+  double3 e2 = luisa::cross(c, e1);
+  auto direction = [&](double x, double y) {
+    double3 d = c + e1 * x + e2 * y;
+    d = d * (1.0 / std::sqrt(luisa::dot(d, d)));
+    return float3{float(d.x), float(d.y), float(d.z)};
+  };
+  std::mt19937_64 rng{0xc41};
+  std::uniform_real_distribution<float> uniform{0.f, 1.f};
+  std::vector<float3> wis(sample_count, wi);
+  std::vector<float> u_lobe(sample_count);
+  std::vector<float2> u(sample_count);
+  for (size_t i = 0; i < sample_count; ++i) {
+    u_lobe[i] = std::min(uniform(rng), 0x1.fffffep-1f);
+    u[i] = float2{std::min(uniform(rng), 0x1.fffffep-1f), std::min(uniform(rng), 0x1.fffffep-1f)};
+  }
+  std::vector<double> observed(B * B + 1, 0.0);
+  size_t binned = 0;
+  for (const BsdfProbe::Sample &s : probe.sample(wis, u_lobe, u)) {
+    bool zero = s.weight.x == 0.f && s.weight.y == 0.f && s.weight.z == 0.f;
+    double3 wo{s.wo.x, s.wo.y, s.wo.z};
+    double along = luisa::dot(wo, c);
+    int cell = B * B;
+    if (!zero && s.pdf > 0.f && along > 0.0) {
+      double x = luisa::dot(wo, e1) / along, y = luisa::dot(wo, e2) / along;
+      int ix = int(std::floor((x - window.x0) / (window.x1 - window.x0) * B));
+      int iy = int(std::floor((y - window.y0) / (window.y1 - window.y0) * B));
+      if (ix >= 0 && ix < B && iy >= 0 && iy < B)
+        cell = iy * B + ix, ++binned;
+    }
+    observed[cell] += 1.0;
+  }
+  auto integrate = [&](int order) {
+    std::vector<double> x, w;
+    host::gauss_legendre(order, x, w);
+    std::vector<float3> wi_list, wo_list;
+    std::vector<double> weights;
+    double hx = (window.x1 - window.x0) / B, hy = (window.y1 - window.y0) / B;
+    for (int iy = 0; iy < B; ++iy)
+      for (int ix = 0; ix < B; ++ix)
+        for (int j = 0; j < order; ++j)
+          for (int i = 0; i < order; ++i) {
+            double px = window.x0 + (ix + x[i]) * hx, py = window.y0 + (iy + x[j]) * hy;
+            wi_list.push_back(wi);
+            wo_list.push_back(direction(px, py));
+            weights.push_back(w[i] * w[j] * hx * hy * std::pow(1.0 + px * px + py * py, -1.5));
+          }
+    std::vector<BsdfProbe::Eval> evals = probe.evaluate(wi_list, wo_list);
+    std::vector<double> integral(B * B, 0.0);
+    for (size_t k = 0; k < evals.size(); ++k)
+      integral[k / (order * order)] += weights[k] * std::max(double(evals[k].pdf), 0.0);
+    return integral;
+  };
+  std::vector<double> coarse = integrate(10), fine = integrate(20);
+  ChiSquareResult r;
+  std::vector<double> expected(B * B + 1, 0.0);
+  double inside = 0.0;
+  int unresolved = 0;
+  for (int k = 0; k < B * B; ++k) {
+    expected[k] = fine[k] * double(sample_count);
+    unresolved += std::abs(fine[k] - coarse[k]) * double(sample_count) > 0.1 + 1e-3 * expected[k];
+    inside += fine[k];
+  }
+  expected[B * B] = std::max(0.0, 1.0 - inside) * double(sample_count);
+  r.pdf_integral = inside;
+  r.histogram_samples = binned;
+  std::vector<size_t> order(expected.size());
+  std::iota(order.begin(), order.end(), size_t(0));
+  std::sort(order.begin(), order.end(), [&](size_t a, size_t b) { return expected[a] < expected[b]; });
+  double statistic = 0.0, po = 0.0, pe = 0.0;
+  int dof = 0;
+  bool impossible = false;
+  for (size_t i : order) {
+    if (expected[i] == 0.0 && observed[i] != 0.0)
+      impossible = true;
+    if (expected[i] >= 5.0) {
+      statistic += (observed[i] - expected[i]) * (observed[i] - expected[i]) / expected[i];
+      ++dof;
+    } else if (observed[i] != 0.0 || expected[i] != 0.0) {
+      po += observed[i];
+      pe += expected[i];
+      if (pe > 5.0) {
+        statistic += (po - pe) * (po - pe) / pe;
+        po = pe = 0.0;
+        ++dof;
+      }
+    }
+  }
+  --dof;
+  r.statistic = statistic;
+  r.degrees_of_freedom = dof;
+  r.significance = 1.0 - std::pow(1.0 - 0.01, 1.0 / std::max(test_count, 1));
+  if (dof >= 1) {
+    boost::math::chi_squared chi2(dof);
+    r.p_value = boost::math::cdf(boost::math::complement(chi2, statistic));
+  } else {
+    r.p_value = 0.0;
+  }
+  // A good part of the sampled directions must be in the window, or the
+  // test says little.
+  r.passed = !impossible && dof >= 20 && r.p_value >= r.significance && inside > 0.2;
+  char text[400];
+  std::snprintf(text, sizeof text,
+                "%s, cos(theta_i) = %.4g, window %.2g x %.2g: chi2 %.1f, dof %d, p %.3g (significance "
+                "%.3g), %zu of %zu samples in the window, pdf integrates to %.5f there%s%s: %s",
+                probe.bsdf().name.c_str(), double(wi.z), window.x1 - window.x0, window.y1 - window.y0, statistic, dof, r.p_value,
+                r.significance, binned, sample_count, inside,
+                impossible ? ", samples where the pdf is 0" : "",
+                unresolved ? ", some cells' integrals unresolved" : "", r.passed ? "passed" : "FAILED");
   r.summary = text;
   return r;
 }

@@ -104,6 +104,25 @@ struct ChiSquareResult {
                                          size_t sample_count = size_t(1) << 20,
                                          int test_count = 1);
 
+/// A window of the gnomonic plane tangent at a direction `center`: x along
+/// the horizontal e1 = (helper x center), y along e2 = center x e1, the
+/// rectangle [x0, x1] x [y0, y1].
+struct Window {
+  double x0, x1, y0, y1;
+};
+
+/// chi_square for lobes narrower than its cells (128 x 64 over the
+/// sphere; roughness 1e-3, index-matched transmission): samples binned in
+/// 24 x 24 cells of `window` around `center`, plus one cell for every other
+/// outcome (elsewhere, or no sample); expected counts from the pdf times the
+/// projection's Jacobian (1 + x^2 + y^2)^(-3/2), integrated per cell by
+/// Gauss-Legendre on 20 x 20 nodes (and reported where 10 x 10 differs by
+/// more than a tenth of a sample). Pooling and significance as chi_square's;
+/// it passes only where at least a fifth of the pdf lies in the window.
+[[nodiscard]] ChiSquareResult local_chi_square(BsdfProbe &probe, float3 wi, double3 center,
+                                               Window window, size_t sample_count,
+                                               int test_count);
+
 struct ConsistencyResult {
   size_t samples = 0;      // non-delta samples checked
   size_t delta_samples = 0;

@@ -210,3 +210,121 @@ TEST_F(TextureTest, CheckerboardsAlternateTheirColours) {
       EXPECT_NEAR(pixels[(py * view + px) * 3], a == b ? 0.8f : 0.1f, 1e-6) << px << ", " << py;
     }
 }
+
+namespace {
+
+/// A PLY quad over the view with a vertex colour linear in (x, y), a scalar
+/// vertex attribute, and per-face 8-bit colours and a scalar.
+const char *attribute_quad = R"(ply
+format ascii 1.0
+element vertex 4
+property float x
+property float y
+property float z
+property float r
+property float g
+property float b
+property float temp_x
+property float pair_x
+property float pair_y
+property float plain
+element face 2
+property list uchar int vertex_index
+property uchar red
+property uchar green
+property uchar blue
+property float weight_x
+end_header
+-1 -1 0 0.1 0.1 0.3 0.0 1 2 5
+1 -1 0 0.9 0.1 0.3 0.5 1 2 5
+1 1 0 0.9 0.9 0.3 1.0 1 2 5
+-1 1 0 0.1 0.9 0.3 0.5 1 2 5
+3 0 1 2 255 0 64 0.25
+3 0 2 3 0 128 255 0.75
+)";
+
+float3 vertex_colour(double x, double y) {
+  return float3{float(0.5 + 0.4 * x), float(0.5 + 0.4 * y), 0.3f};
+}
+
+} // namespace
+
+TEST_F(TextureTest, PlyAttributesAreGroupedAsInMitsuba) {
+  std::ofstream{_dir / "attributes.ply"} << attribute_quad;
+  MeshData mesh = load_ply(_dir / "attributes.ply");
+  ASSERT_EQ(mesh.colors.size(), 4u);
+  // temp_x alone: "vertex_temp" of 1; pair_x pair_y (2 fields) and plain
+  // (no postfix) are skipped; the face's red green blue are "face_color".
+  std::vector<std::string> names;
+  for (const MeshAttribute &a : mesh.attributes)
+    names.push_back(a.name + "/" + std::to_string(a.dimension));
+  EXPECT_EQ(names, (std::vector<std::string>{"vertex_temp/1", "face_color/3", "face_weight/1"}));
+  const MeshAttribute *face = mesh.attribute("face_color");
+  ASSERT_NE(face, nullptr);
+  ASSERT_EQ(face->values.size(), 6u);
+  EXPECT_FLOAT_EQ(face->values[0], 1.f);
+  EXPECT_NEAR(face->values[2], srgb_to_linear(64.f / 255.f), 1e-6);
+  EXPECT_NEAR(face->values[4], srgb_to_linear(128.f / 255.f), 1e-6);
+  EXPECT_EQ(mesh.attribute("face_weight")->values, (std::vector<float>{0.25f, 0.75f}));
+  EXPECT_EQ(mesh.attribute("vertex_temp")->values, (std::vector<float>{0.f, 0.5f, 1.f, 0.5f}));
+}
+
+TEST_F(TextureTest, MeshAttributesInterpolateVerticesAndHoldPerFace) {
+  std::ofstream{_dir / "attributes.ply"} << attribute_quad;
+  const std::string quad = R"(<shape type="ply"><string name="filename" value="attributes.ply"/>)";
+  auto attribute = [&](const std::string &name, double scale, int spp) {
+    return albedo(R"(<texture name="reflectance" type="mesh_attribute"><string name="name" value=")" + name +
+                      R"("/><float name="scale" value=")" + std::to_string(scale) + R"("/></texture>)",
+                  quad, spp);
+  };
+  // The film's pixel centres in the quad's coordinates.
+  auto centre = [](uint32_t p) { return 2.0 * (p + 0.5) / view - 1.0; };
+  // Vertex colours: linear in (x, y) on both triangles, so a pixel's mean
+  // is the value at its centre up to the spread of 64 samples over it
+  // (0.4 * 2/32 / sqrt(12 * 64) = 9e-4).
+  std::vector<float> colour = attribute("vertex_color", 1.0, 64);
+  double worst = 0.0;
+  for (uint32_t py = 0; py < view; ++py)
+    for (uint32_t px = 0; px < view; ++px) {
+      float3 expected = vertex_colour(centre(px), -centre(py));
+      for (int c = 0; c < 3; ++c)
+        worst = std::max(worst, double(std::abs(colour[(py * view + px) * 3 + c] - expected[c])));
+    }
+  EXPECT_LT(worst, 5e-3);
+  // Face colours, scaled, exact away from the diagonal y = x.
+  std::vector<float> faces = attribute("face_color", 0.5, 4);
+  const float3 below{1.f, 0.f, srgb_to_linear(64.f / 255.f)}, above{0.f, srgb_to_linear(128.f / 255.f), 1.f};
+  for (uint32_t py = 0; py < view; ++py)
+    for (uint32_t px = 0; px < view; ++px) {
+      double x = centre(px), y = -centre(py);
+      if (std::abs(x - y) < 0.2)
+        continue;
+      float3 expected = (y < x ? below : above) * 0.5f;
+      for (int c = 0; c < 3; ++c)
+        ASSERT_NEAR(faces[(py * view + px) * 3 + c], expected[c], 1e-6) << px << ", " << py << ", channel " << c;
+    }
+  // A scalar vertex attribute is grey: temp is (x + y) / 4 + 0.5 here.
+  std::vector<float> temp = attribute("vertex_temp", 1.0, 64);
+  uint32_t px = 24, py = 8;
+  double expected = (centre(px) - centre(py)) / 4.0 + 0.5;
+  for (int c = 0; c < 3; ++c)
+    EXPECT_NEAR(temp[(py * view + px) * 3 + c], expected, 5e-3);
+}
+
+TEST_F(TextureTest, MeshAttributeErrorsAreLocated) {
+  std::ofstream{_dir / "attributes.ply"} << attribute_quad;
+  const std::string quad = R"(<shape type="ply"><string name="filename" value="attributes.ply"/>)";
+  for (const char *name : {"color", "vertex_missing"}) {
+    std::string texture = std::string{R"(<texture name="reflectance" type="mesh_attribute"><string name="name" value=")"} +
+                          name + R"("/></texture>)";
+    try {
+      std::unique_ptr<Scene> scene = Scene::load_string(scene_with(texture, quad, 1), "t.xml", _dir);
+      RenderResult result = render_scene(cpu(), *scene);
+      ADD_FAILURE() << "no error for " << name;
+    } catch (const SceneError &e) {
+      std::string what = e.what();
+      EXPECT_NE(what.find("t.xml:"), std::string::npos) << what;
+      EXPECT_NE(what.find(name), std::string::npos) << what;
+    }
+  }
+}

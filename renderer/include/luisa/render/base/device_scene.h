@@ -28,6 +28,8 @@ struct ShapeSample {
   Float3 n; // the shading normal (flipped with the shape)
   Float2 uv;
   Float pdf; // per unit area
+  UInt primitive;      // a mesh's triangle (0 on analytic shapes)
+  Float2 barycentrics; // (b1, b2) in it
 };
 
 struct EmitterSample {

@@ -37,6 +37,7 @@ struct SurfaceInteraction {
   Float3 ng;    // geometric normal (the shape's orientation, not faced to the ray)
   Frame shading; // shading frame around the shading normal, s along dp_du
   Float2 uv;
+  Float2 barycentrics; // (b1, b2) in a mesh's triangle `primitive` (mesh attributes)
   Float3 dp_du, dp_dv; // position derivatives in UV (world; a frame where there are no UVs)
   Float3 wi;    // world direction towards the previous vertex
   Float t;      // ray distance

@@ -19,6 +19,8 @@
 
 #include <bit>
 #include <cstdint>
+#include <optional>
+#include <string_view>
 #include <span>
 #include <vector>
 
@@ -50,6 +52,13 @@ public:
   /// for the parameter words, e.g. an envmap's sampling distribution), read
   /// in kernels by DeviceScene::read_word.
   [[nodiscard]] virtual uint32_t buffer_slot(std::span<const uint32_t> words) = 0;
+  /// For the mesh attribute `name` ("vertex_color", "face_<name>", ...): a
+  /// bindless buffer (read_word) of 3 words per accel instance: the slot of
+  /// the attribute's values (3 floats per vertex or triangle, a scalar
+  /// repeated), 1 for a face attribute (else 0), and the slot of the mesh's
+  /// triangles; ~0u first where the instance has no such attribute. Nothing
+  /// where no shape of the scene has it.
+  [[nodiscard]] virtual std::optional<uint32_t> mesh_attribute_table(std::string_view name) = 0;
   /// The bounding sphere of the scene's shapes (computed on first use), for
   /// what environment emitters estimate of their power.
   [[nodiscard]] virtual BoundingSphere scene_bounds() = 0;

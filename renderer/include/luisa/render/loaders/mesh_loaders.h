@@ -24,6 +24,7 @@
 #include <filesystem>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace luisa::render {
@@ -31,6 +32,19 @@ namespace luisa::render {
 class MeshLoadError : public std::runtime_error {
 public:
   using std::runtime_error::runtime_error;
+};
+
+/// A per-vertex or per-face attribute of a mesh beyond positions, normals,
+/// UVs and vertex colours (Mitsuba's mesh attributes, read by the
+/// `mesh_attribute` texture): "vertex_<name>" or "face_<name>", of one or
+/// three components. Face attributes have one value per triangle (a polygon
+/// of the file gives its value to each triangle of its fan).
+struct MeshAttribute {
+  std::string name;
+  uint32_t dimension = 1;
+  /// `dimension` floats per vertex or triangle.
+  std::vector<float> values;
+  [[nodiscard]] bool per_face() const noexcept { return name.starts_with("face_"); }
 };
 
 struct MeshData {
@@ -43,6 +57,8 @@ struct MeshData {
   /// Empty, or one per vertex (linear RGB, in [0, 1] for integer sources).
   std::vector<float3> colors;
   std::vector<compute::Triangle> triangles;
+  /// Further attributes (PLY files), in file order.
+  std::vector<MeshAttribute> attributes;
   /// The shape's name where the file stores one (`.serialized` version 4),
   /// else empty.
   std::string name;
@@ -51,6 +67,9 @@ struct MeshData {
   /// does too; it is reported for completeness.
   bool face_normals_hint = false;
 
+  /// The attribute `name`, or nullptr (vertex colours are `colors`, which
+  /// the mesh_attribute texture reads as "vertex_color").
+  [[nodiscard]] const MeshAttribute *attribute(std::string_view name) const noexcept;
   /// Bytes the arrays hold.
   [[nodiscard]] size_t memory_bytes() const noexcept;
 };
