@@ -266,6 +266,46 @@ std::vector<double> integrate_pdf(BsdfProbe &probe, float3 wi, double floor) {
 
 } // namespace
 
+namespace {
+
+/// Mitsuba's pooled chi-square statistic: cells sorted by expected count,
+/// those expecting fewer than 5 pooled until their sum exceeds 5. Sets
+/// `impossible` where a cell of expected count 0 has samples.
+struct PooledStatistic {
+  double statistic = 0.0;
+  int dof = 0;
+  bool impossible = false;
+};
+PooledStatistic pooled_statistic(const std::vector<double> &observed, const std::vector<double> &expected) {
+  std::vector<size_t> order(expected.size());
+  std::iota(order.begin(), order.end(), size_t(0));
+  std::sort(order.begin(), order.end(), [&](size_t a, size_t b) { return expected[a] < expected[b]; });
+  PooledStatistic r;
+  double pooled_observed = 0.0, pooled_expected = 0.0;
+  for (size_t i : order) {
+    if (expected[i] == 0.0 && observed[i] != 0.0)
+      r.impossible = true;
+    if (expected[i] >= 5.0) {
+      double d = observed[i] - expected[i];
+      r.statistic += d * d / expected[i];
+      ++r.dof;
+    } else if (observed[i] != 0.0 || expected[i] != 0.0) {
+      pooled_observed += observed[i];
+      pooled_expected += expected[i];
+      if (pooled_expected > 5.0) {
+        double d = pooled_observed - pooled_expected;
+        r.statistic += d * d / pooled_expected;
+        pooled_observed = pooled_expected = 0.0;
+        ++r.dof;
+      }
+    }
+  }
+  --r.dof;
+  return r;
+}
+
+} // namespace
+
 ChiSquareResult chi_square(BsdfProbe &probe, float3 wi, size_t sample_count, int test_count) {
   ChiSquareResult r;
   std::mt19937_64 rng{0x5eed};
@@ -297,33 +337,7 @@ ChiSquareResult chi_square(BsdfProbe &probe, float3 wi, size_t sample_count, int
     expected[i] = integrals[i] * double(sample_count);
     r.pdf_integral += integrals[i];
   }
-  // Mitsuba's pooling: cells sorted by expected count; those below 5 pooled
-  // until their sum exceeds 5.
-  std::vector<size_t> order(expected.size());
-  std::iota(order.begin(), order.end(), size_t(0));
-  std::sort(order.begin(), order.end(), [&](size_t a, size_t b) { return expected[a] < expected[b]; });
-  double statistic = 0.0, pooled_observed = 0.0, pooled_expected = 0.0;
-  int dof = 0;
-  bool impossible = false;
-  for (size_t i : order) {
-    if (expected[i] == 0.0 && observed[i] != 0.0)
-      impossible = true;
-    if (expected[i] >= 5.0) {
-      double d = observed[i] - expected[i];
-      statistic += d * d / expected[i];
-      ++dof;
-    } else if (observed[i] != 0.0 || expected[i] != 0.0) {
-      pooled_observed += observed[i];
-      pooled_expected += expected[i];
-      if (pooled_expected > 5.0) {
-        double d = pooled_observed - pooled_expected;
-        statistic += d * d / pooled_expected;
-        pooled_observed = pooled_expected = 0.0;
-        ++dof;
-      }
-    }
-  }
-  --dof;
+  auto [statistic, dof, impossible] = pooled_statistic(observed, expected);
   r.statistic = statistic;
   r.degrees_of_freedom = dof;
   r.significance = 1.0 - std::pow(1.0 - 0.01, 1.0 / std::max(test_count, 1));
@@ -605,29 +619,7 @@ ChiSquareResult local_chi_square(BsdfProbe &probe, float3 wi, double3 center, Wi
   expected[B * B] = std::max(0.0, 1.0 - inside) * double(sample_count);
   r.pdf_integral = inside;
   r.histogram_samples = binned;
-  std::vector<size_t> order(expected.size());
-  std::iota(order.begin(), order.end(), size_t(0));
-  std::sort(order.begin(), order.end(), [&](size_t a, size_t b) { return expected[a] < expected[b]; });
-  double statistic = 0.0, po = 0.0, pe = 0.0;
-  int dof = 0;
-  bool impossible = false;
-  for (size_t i : order) {
-    if (expected[i] == 0.0 && observed[i] != 0.0)
-      impossible = true;
-    if (expected[i] >= 5.0) {
-      statistic += (observed[i] - expected[i]) * (observed[i] - expected[i]) / expected[i];
-      ++dof;
-    } else if (observed[i] != 0.0 || expected[i] != 0.0) {
-      po += observed[i];
-      pe += expected[i];
-      if (pe > 5.0) {
-        statistic += (po - pe) * (po - pe) / pe;
-        po = pe = 0.0;
-        ++dof;
-      }
-    }
-  }
-  --dof;
+  auto [statistic, dof, impossible] = pooled_statistic(observed, expected);
   r.statistic = statistic;
   r.degrees_of_freedom = dof;
   r.significance = 1.0 - std::pow(1.0 - 0.01, 1.0 / std::max(test_count, 1));
