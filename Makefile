@@ -22,12 +22,18 @@ FUZZ_BUILD_DIR ?= build-fuzz
 RENDER_FLAGS ?=
 SCENE ?= renderer/scenes/cornell-box.xml
 
+# ccache keyed on paths relative to the checkout (base_dir, no working
+# directory in the hash), so that a clone elsewhere (CI's clean clone) reuses
+# the objects of earlier builds instead of compiling everything again.
+# (ccache 4.7 has no KEY=VALUE arguments, hence env.)
+CCACHE_LAUNCHER = env;CCACHE_BASEDIR=$(CURDIR);CCACHE_NOHASHDIR=true;ccache
+
 CMAKE_FLAGS = -G Ninja \
   -DCMAKE_BUILD_TYPE=$(BUILD_TYPE) \
   -DCMAKE_CXX_COMPILER=$(CXX_COMPILER) \
   -DCMAKE_C_COMPILER=$(C_COMPILER) \
-  -DCMAKE_CXX_COMPILER_LAUNCHER=ccache \
-  -DCMAKE_C_COMPILER_LAUNCHER=ccache
+  -DCMAKE_CXX_COMPILER_LAUNCHER="$(CCACHE_LAUNCHER)" \
+  -DCMAKE_C_COMPILER_LAUNCHER="$(CCACHE_LAUNCHER)"
 
 .PHONY: all bootstrap configure build test render fuzz docs clean
 

@@ -3,6 +3,7 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
+find_package(pugixml REQUIRED CONFIG)
 
 add_subdirectory(loaders)
 
@@ -32,7 +33,7 @@ set(LUISA_SHARED_DATA ${PROJECT_SOURCE_DIR}/../shared/data CACHE PATH
 # shared data, skipped (exit 77, with the reason) while a plugin it needs is
 # missing or no reference can be had.
 add_executable(luisa-scene-ztest SceneZTest.cpp)
-target_link_libraries(luisa-scene-ztest PRIVATE luisa-render-test-support luisa_compile_options)
+target_link_libraries(luisa-scene-ztest PRIVATE luisa-render-test-support luisa_compile_options pugixml::pugixml)
 
 set(LUISA_MITSUBA_VENV ${CMAKE_BINARY_DIR}/mitsuba-venv)
 add_test(NAME render.mitsuba-venv
@@ -92,22 +93,44 @@ if(EXISTS ${LUISA_SHARED_DATA}/mitsuba)
   endforeach()
   # Scenes of our own (test/render/scenes) against Mitsuba 3: the environment
   # emitters (their maps come from the shared data).
-  function(luisa_own_scene_ztest name scene)
-    cmake_parse_arguments(ARG "" "DEVICE" "DEFINES" ${ARGN})
+  # One Z-test against Mitsuba 3: ctest entry render.mitsuba.<name> of
+  # `scene` with the harness's ARGS, on DEVICE (cpu if not given).
+  function(luisa_scene_ztest name scene)
+    cmake_parse_arguments(ARG "" "DEVICE" "ARGS" ${ARGN})
     set(device_args)
     set(environment "${LUISA_ZTEST_ENVIRONMENT}")
     if(ARG_DEVICE)
       set(device_args --device ${ARG_DEVICE})
       set(environment "${LUISA_ZTEST_ENVIRONMENT};POCL_CACHE_DIR=${CMAKE_BINARY_DIR}/pocl-cache;MESA_SHADER_CACHE_DIR=${CMAKE_BINARY_DIR}/mesa-cache;XDG_RUNTIME_DIR=${CMAKE_BINARY_DIR}")
     endif()
-    add_test(NAME render.mitsuba.own.${name}
-      COMMAND luisa-scene-ztest ${CMAKE_CURRENT_SOURCE_DIR}/scenes/${scene} ${ARG_DEFINES} ${device_args}
+    add_test(NAME render.mitsuba.${name}
+      COMMAND luisa-scene-ztest ${scene} ${ARG_ARGS} ${device_args}
               --mitsuba ${LUISA_MITSUBA_VENV}/bin/python
               --script ${CMAKE_CURRENT_SOURCE_DIR}/mitsuba_reference.py
               --cache ${CMAKE_BINARY_DIR}/mitsuba-references)
-    set_tests_properties(render.mitsuba.own.${name} PROPERTIES LABELS render SKIP_RETURN_CODE 77
+    set_tests_properties(render.mitsuba.${name} PROPERTIES LABELS render SKIP_RETURN_CODE 77
       FIXTURES_REQUIRED mitsuba ENVIRONMENT "${environment}")
   endfunction()
+  function(luisa_own_scene_ztest name scene)
+    cmake_parse_arguments(ARG "" "DEVICE" "DEFINES" ${ARGN})
+    luisa_scene_ztest(own.${name} ${CMAKE_CURRENT_SOURCE_DIR}/scenes/${scene} DEVICE "${ARG_DEVICE}"
+                      ARGS ${ARG_DEFINES})
+  endfunction()
+  # Mitsuba's matpreview scene with each material on its preview object
+  # (test/render/scenes/matpreview/<material>.xml replaces bsdf-matpreview),
+  # at 32x24 and 651 spp. Glass over the diffuse interior and floor makes
+  # caustics whose rare bright paths fail the one-sample test in a few
+  # pixels of either image: those count both images' noise (--two-sample).
+  file(GLOB LUISA_MATPREVIEW_MATERIALS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/scenes/matpreview/*.xml)
+  foreach(material ${LUISA_MATPREVIEW_MATERIALS})
+    get_filename_component(name ${material} NAME_WE)
+    set(test_args)
+    if(name MATCHES "dielectric$")
+      set(test_args --two-sample)
+    endif()
+    luisa_scene_ztest(matpreview.${name} ${LUISA_SHARED_DATA}/mitsuba/scenes/matpreview/matpreview.xml
+                      ARGS -D width=32 -D height=24 --budget 5e5 --material ${material} ${test_args})
+  endforeach()
   luisa_own_scene_ztest(envmap_spheres envmap_spheres.xml)
   luisa_own_scene_ztest(envmap_spheres.opencl envmap_spheres.xml DEVICE opencl)
   luisa_own_scene_ztest(envmap_spheres.vulkan envmap_spheres.xml DEVICE vulkan)

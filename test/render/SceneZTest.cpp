@@ -3,6 +3,7 @@
 //   luisa-scene-ztest SCENE [-D name=value]... [--device NAME]
 //       [--reference REF.exr [--variance VAR.exr]]
 //       [--mitsuba PYTHON --script mitsuba_reference.py --cache DIR]
+//       [--material FRAGMENT.xml [--material-id ID]] [--two-sample]
 //
 // The Z-test harness of the renderer: renders SCENE (with Mitsuba's sample
 // budget, 2e6 samples over the image) and compares it with a reference and
@@ -13,6 +14,18 @@
 // Mitsuba's test layout (refs/<name>_ref_rgb.exr and _var.exr beside the
 // scene), else one rendered by Mitsuba 3 (cached by scene and parameters),
 // else the test is skipped.
+//
+// --material renders SCENE with the element of id ID (bsdf-matpreview, the
+// preview object of Mitsuba's matpreview scene) replaced by the <bsdf> of
+// FRAGMENT.xml: the derived scene is written under the cache directory, with
+// <path> entries for the directories of SCENE and FRAGMENT, and both
+// renderers load that file.
+//
+// --two-sample counts the reference's own noise (a Mitsuba reference of
+// --reference-spp samples) and takes the larger of the two per-sample
+// variances per pixel (statistics.h, two_sample_pixel_test): for scenes
+// whose estimates are heavy-tailed (caustics seen through glass), where a
+// few pixels of either image hold a rare bright path.
 //
 // Exit status: 0 passed, 1 failed, 77 skipped (a plugin the scene uses does
 // not exist yet, or no reference can be had), with a line saying why.
@@ -26,6 +39,7 @@
 #include <luisa/runtime.h>
 
 #include <CLI/CLI.hpp>
+#include <pugixml.hpp>
 
 #include <cstdio>
 #include <cstdlib>
@@ -93,6 +107,41 @@ std::string cache_key(const SceneDescription &description, const std::vector<std
   return s;
 }
 
+/// SCENE with the element of id `id` replaced by FRAGMENT's <bsdf> (see the
+/// file comment); returns the derived file's path, or throws with a message.
+fs::path derive_scene(const fs::path &scene, const fs::path &fragment, const std::string &id,
+                      const fs::path &directory) {
+  auto load = [](pugi::xml_document &document, const fs::path &file) {
+    pugi::xml_parse_result parsed = document.load_file(file.c_str());
+    if (!parsed)
+      throw std::runtime_error(file.string() + ": " + parsed.description());
+  };
+  pugi::xml_document document, material;
+  load(document, scene);
+  load(material, fragment);
+  pugi::xml_node bsdf = material.document_element();
+  if (std::string_view{bsdf.name()} != "bsdf")
+    throw std::runtime_error(fragment.string() + ": the root element must be a <bsdf>");
+  pugi::xml_node target = document.find_node([&](const pugi::xml_node &node) {
+    return node.attribute("id").value() == id;
+  });
+  if (!target)
+    throw std::runtime_error(scene.string() + " has no element of id '" + id + "'");
+  pugi::xml_node replacement = target.parent().insert_copy_before(bsdf, target);
+  replacement.remove_attribute("id");
+  replacement.append_attribute("id") = id.c_str();
+  target.parent().remove_child(target);
+  pugi::xml_node root = document.document_element();
+  for (const fs::path &dir : {fs::weakly_canonical(fragment).parent_path(), fs::weakly_canonical(scene).parent_path()})
+    root.prepend_child("path").append_attribute("value") = dir.c_str();
+  fs::create_directories(directory);
+  fs::path derived = directory / (scene.stem().string() + "-" + fragment.stem().string() + ".xml");
+  // Tests running at once write their own files: the name holds the fragment.
+  if (!document.save_file(derived.c_str(), "    "))
+    throw std::runtime_error("cannot write " + derived.string());
+  return derived;
+}
+
 } // namespace
 
 int main(int argc, char *argv[]) {
@@ -111,6 +160,11 @@ int main(int argc, char *argv[]) {
   app.add_option("--cache", cache, "where Mitsuba references are kept");
   app.add_option("--budget", budget, "samples over the whole image (Mitsuba: 2e6)");
   app.add_option("--reference-spp", reference_spp, "samples per pixel of a Mitsuba reference");
+  std::string material, material_id = "bsdf-matpreview";
+  app.add_option("--material", material, "a <bsdf> to put in place of --material-id's element");
+  app.add_option("--material-id", material_id, "the id of the element --material replaces");
+  bool two_sample = false;
+  app.add_flag("--two-sample", two_sample, "count the reference's noise too (heavy-tailed scenes)");
   bool render_reference = false;
   app.add_flag("--render-reference", render_reference,
                "render the reference with Mitsuba 3 even where the scene ships one");
@@ -124,6 +178,18 @@ int main(int argc, char *argv[]) {
       return 1;
     }
     parameters.emplace_back(d.substr(0, eq), d.substr(eq + 1));
+  }
+  if (!material.empty()) {
+    if (cache.empty()) {
+      std::fprintf(stderr, "--material needs --cache (where the derived scene is written)\n");
+      return 1;
+    }
+    try {
+      scene_file = derive_scene(scene_file, material, material_id, fs::path(cache) / "scenes").string();
+    } catch (const std::exception &e) {
+      std::printf("%s\n", e.what());
+      return 1;
+    }
   }
   std::unique_ptr<Scene> scene;
   try {
@@ -172,6 +238,18 @@ int main(int argc, char *argv[]) {
         command += " -D " + quote(d);
       command += " > " + quote(tmp + ".log") + " 2>&1";
       if (std::system(command.c_str()) != 0) {
+        // A plugin Mitsuba 3 lacks (roughdiffuse is Mitsuba 0.6's) leaves
+        // no reference to test against: skipped, saying so.
+        std::ifstream log{tmp + ".log"};
+        std::stringstream text;
+        text << log.rdbuf();
+        size_t missing = text.str().find("[PluginManager] Plugin \"");
+        if (missing != std::string::npos) {
+          std::string line = text.str().substr(missing, text.str().find('\n', missing) - missing);
+          std::printf("SKIPPED: Mitsuba 3 cannot render a reference of %s: %s\n", scene_file.c_str(),
+                      line.c_str());
+          return skipped;
+        }
         std::printf("Mitsuba could not render the reference; see %s.log\n", tmp.c_str());
         return 1;
       }
@@ -183,7 +261,7 @@ int main(int argc, char *argv[]) {
   }
 
   try {
-    test::ImageStats ref = test::load_stats(reference, variance, 0);
+    test::ImageStats ref = test::load_stats(reference, variance, two_sample ? reference_spp : 0);
     if (ref.size.x != size.x || ref.size.y != size.y) {
       std::printf("the reference is %ux%u, the scene renders %ux%u\n", ref.size.x, ref.size.y,
                   size.x, size.y);
@@ -209,10 +287,13 @@ int main(int argc, char *argv[]) {
     ours.spp = result.spp;
     ours.mean = result.rgb();
     ours.variance = result.rgb_variance();
-    test::PixelTest pixels = test::mitsuba_pixel_test(ours, ref);
+    auto pixel_test = [two_sample](const test::ImageStats &a, const test::ImageStats &b) {
+      return two_sample ? test::two_sample_pixel_test(a, b) : test::mitsuba_pixel_test(a, b);
+    };
+    test::PixelTest pixels = pixel_test(ours, ref);
     test::MeanTest means = test::image_mean_test(ours, ref);
-    test::Power pixel_power = test::measure_power(ours, ref, [](const auto &a, const auto &b) {
-      return test::mitsuba_pixel_test(a, b).passed;
+    test::Power pixel_power = test::measure_power(ours, ref, [&](const auto &a, const auto &b) {
+      return pixel_test(a, b).passed;
     });
     test::Power mean_power = test::measure_power(ours, ref, [](const auto &a, const auto &b) {
       return test::image_mean_test(a, b).passed;

@@ -249,7 +249,7 @@ struct Pipeline::Impl final : public device::DeviceScene, public EncoderContext 
       throw SceneError{light->location(), "the area emitter is not on any shape instance"};
     return it->second;
   }
-  uint32_t image_slot(const ImageData &image, bool bilinear, uint32_t wrap) override {
+  uint32_t image_slot(const ImageData &image, bool bilinear, uint32_t wrap, bool mip_mapped) override {
     if (image.channel_count() != 4)
       throw std::logic_error("image_slot takes float4 texels");
     Image<float> texture = device.create_image<float>(PixelStorage::FLOAT4, image.size.x, image.size.y);
@@ -261,8 +261,9 @@ struct Pipeline::Impl final : public device::DeviceScene, public EncoderContext 
     compute::Sampler sampler{bilinear ? compute::Sampler::Filter::LINEAR : compute::Sampler::Filter::POINT,
                              addresses[std::min(wrap, 2u)]};
     uint32_t slot = next_slot++;
-    heap.emplace_on_update(slot, texture, sampler);
-    device_bytes += size_t(image.size.x) * image.size.y * 16u;
+    // The runtime makes the levels (2x2 box filtered, a third more memory).
+    heap.emplace_on_update(slot, texture, sampler, TextureOptions{.mip_levels = mip_mapped ? 0u : 1u});
+    device_bytes += size_t(image.size.x) * image.size.y * (mip_mapped ? 16u * 4u / 3u : 16u);
     images.push_back(std::move(texture));
     return slot;
   }
@@ -350,6 +351,10 @@ struct Pipeline::Impl final : public device::DeviceScene, public EncoderContext 
   Float4 evaluate_texture(Expr<uint> texture, const SurfaceInteraction &it,
                           const device::SampledWavelengths &swl) const override;
   Float4 sample_image(Expr<uint> slot, Expr<float2> uv) const override;
+  Float4 sample_image(Expr<uint> slot, Expr<float2> uv, Expr<float> level) const override {
+    return heap->tex2d(slot).sample(uv, level);
+  }
+  device::PositionDifferentials position_differentials(Expr<float3> p, Expr<float3> n) const override;
   Float4 read_image(Expr<uint> slot, Expr<uint2> texel) const override {
     return heap->tex2d(slot).read(texel);
   }
@@ -796,6 +801,34 @@ Float4 Pipeline::Impl::evaluate_texture(Expr<uint> texture, const SurfaceInterac
 
 Float4 Pipeline::Impl::sample_image(Expr<uint> slot, Expr<float2> uv) const {
   return heap->tex2d(slot).sample(uv);
+}
+
+device::PositionDifferentials Pipeline::Impl::position_differentials(Expr<float3> p,
+                                                                    Expr<float3> n) const {
+  const Camera *camera = scene.camera();
+  Camera::PixelStep step = camera->pixel_step();
+  float4x4 m = camera->to_world().to_float4x4();
+  float3 position{m[3].x, m[3].y, m[3].z}, forward = normalize(float3{m[2].x, m[2].y, m[2].z});
+  float3 across = normalize(float3{m[0].x, m[0].y, m[0].z});
+  float scale = std::max(0.125f, 1.f / std::sqrt(float(camera->sampler()->sample_count())));
+  // The camera ray through p: from the camera's position, or for a parallel
+  // projection from p's foot on the camera plane.
+  Float3 origin = p - forward * dot(p - position, forward);
+  if (step.direction > 0.f)
+    origin = position;
+  Float3 d = normalize(p - origin);
+  Float3 x = normalize(across - d * dot(across, d));
+  Float3 y = cross(d, x);
+  auto towards = [&](Expr<float3> axis) {
+    Float3 o = origin + axis * step.origin;
+    Float3 direction = d + axis * step.direction;
+    Float cos_n = dot(n, direction);
+    // Grazing: a footprint too large for any texture, not infinity.
+    cos_n = ite(abs(cos_n) < 1e-7f, ite(cos_n < 0.f, Float{-1e-7f}, Float{1e-7f}), cos_n);
+    Float t = dot(n, p - o) / cos_n;
+    return (o + direction * t - p) * scale;
+  };
+  return {towards(x), towards(y)};
 }
 
 device::ShapeSample Pipeline::Impl::sample_shape(Expr<uint> instance, Expr<float2> u) const {

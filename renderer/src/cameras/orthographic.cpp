@@ -9,6 +9,8 @@
 #include "luisa/render/base/camera.h"
 #include "luisa/render/base/scene.h"
 
+#include <cmath>
+
 namespace luisa::render {
 
 using namespace luisa::compute;
@@ -18,6 +20,13 @@ public:
   using Camera::Camera;
 
   [[nodiscard]] std::string describe() const override { return "orthographic"; }
+
+  /// Camera-space x spans [-1, 1] over the film's width.
+  [[nodiscard]] PixelStep pixel_step() const noexcept override {
+    float4x4 m = to_world().to_float4x4();
+    float scale = std::sqrt(m[0].x * m[0].x + m[0].y * m[0].y + m[0].z * m[0].z);
+    return {2.f * scale / float(film()->size().x), 0.f};
+  }
 
   device::CameraRay generate_ray(Expr<float2> f, Expr<float2>) const override {
     uint2 size = film()->size();

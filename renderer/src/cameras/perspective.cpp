@@ -32,6 +32,10 @@ public:
     (void)props.get_float("focus_distance", 0.0); // read by Mitsuba's projective base only
   }
 
+  [[nodiscard]] PixelStep pixel_step() const noexcept override {
+    return {0.f, pinhole_pixel_step(_fov_x, film()->size())};
+  }
+
   [[nodiscard]] std::string describe() const override {
     return "perspective, horizontal fov " + std::to_string(_fov_x) + " degrees";
   }

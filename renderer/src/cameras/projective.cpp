@@ -57,6 +57,10 @@ void check_no_scale(const Properties &props, const Transform &m) {
   }
 }
 
+float pinhole_pixel_step(double fov_x, uint2 size) {
+  return static_cast<float>(2.0 * std::tan(0.5 * fov_x * std::numbers::pi / 180.0) / size.x);
+}
+
 compute::Float3 pinhole_direction(compute::Expr<float2> f, double fov_x, uint2 size) {
   using namespace luisa::compute;
   float aspect = float(size.x) / float(size.y);

@@ -13,6 +13,9 @@ namespace luisa::render {
 /// Mitsuba forbids scale in the to_world of a perspective sensor or a projector.
 void check_no_scale(const Properties &props, const Transform &to_world);
 
+/// The change per pixel of the direction tan(angle) of a pinhole with
+/// horizontal field of view `fov_x` degrees.
+[[nodiscard]] float pinhole_pixel_step(double fov_x, uint2 film_size);
 /// In a kernel: the unit camera-space direction through film position `f`
 /// ([0, 1]^2, x right, y down) of a pinhole with horizontal field of view
 /// `fov_x` degrees (camera +x is the image's left, +y up, +z forward).

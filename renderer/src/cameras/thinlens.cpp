@@ -38,6 +38,10 @@ public:
   }
 
   [[nodiscard]] bool needs_aperture_sample() const noexcept override { return true; }
+  /// The pinhole's: footprints ignore the blur of defocus.
+  [[nodiscard]] PixelStep pixel_step() const noexcept override {
+    return {0.f, pinhole_pixel_step(_fov_x, film()->size())};
+  }
   [[nodiscard]] std::string describe() const override {
     return "thinlens, horizontal fov " + std::to_string(_fov_x) + " degrees, aperture " +
            std::to_string(_aperture_radius) + ", focus " + std::to_string(_focus_distance);

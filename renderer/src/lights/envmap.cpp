@@ -118,7 +118,7 @@ public:
   }
   void encode(ParameterEncoder &encoder) const override {
     _bounds = encoder.context().scene_bounds();
-    encoder.write(encoder.context().image_slot(_texels, false, 0u));
+    encoder.write(encoder.context().image_slot(_texels, false, 0u, false));
     encoder.write(encoder.context().buffer_slot(_distribution));
     encoder.write(_texels.size.x);
     encoder.write(_texels.size.y);

@@ -7,6 +7,8 @@
 // | (nested texture) | - | the height field (its luminance), in scene units per unit of uv times `scale` |
 // | scale | 1 | a factor on the height |
 // | (nested bsdf) | - | the BSDF shaded in the perturbed frame |
+// | flip_invalid_normals | true | mirror a normal wi sees from behind (perturbed_frame.h) |
+// | use_shadowing_function | true | Estevez et al.'s shadowing of the bump terminator (perturbed_frame.h) |
 //
 // As Mitsuba's BumpMap::frame: with h the scaled height and n the shading
 // normal, dp_du' = dp_du + n (dh/du - n . dp_du), likewise for v, the
@@ -39,9 +41,10 @@ public:
     _nested = loader.load<Material>(*nested[0]);
     _height = loader.load<Texture>(*textures[0]);
     _scale = static_cast<float>(props.get_float("scale", 1.0));
+    _options = PerturbationOptions::from(props);
   }
   [[nodiscard]] uint32_t flags() const noexcept override { return _nested->flags(); }
-  [[nodiscard]] std::string model() const override { return "bumpmap(" + _nested->model() + ")"; }
+  [[nodiscard]] std::string model() const override { return "bumpmap" + _options.model_suffix() + "(" + _nested->model() + ")"; }
   void encode(ParameterEncoder &encoder) const override {
     encoder.write_texture(_height);
     encoder.write(_scale);
@@ -69,19 +72,20 @@ public:
     Float3 n = cross(du, dv);
     n = ite(dot(it.shading.to_local(it.ng), n) < 0.f, -n, n);
     Float3 s, t, perturbed_n;
-    perturbed_frame(n, du, s, t, perturbed_n);
+    perturbed_frame(_options.facing(n, it.wi_local()), du, s, t, perturbed_n);
     device::SurfaceInteraction perturbed = it;
     perturbed.shading.s = it.shading.to_world(s);
     perturbed.shading.t = it.shading.to_world(t);
     perturbed.shading.n = it.shading.to_world(perturbed_n);
     return std::make_unique<PerturbedFrameBSDF>(_nested->closure(parameters, perturbed, swl, scene), s, t,
-                                                perturbed_n);
+                                                perturbed_n, _options.shadowing);
   }
 
 private:
   const Material *_nested = nullptr;
   const Texture *_height = nullptr;
   float _scale = 1.f;
+  PerturbationOptions _options;
 };
 
 } // namespace luisa::render

@@ -222,7 +222,7 @@ public:
     encoder.write(_alpha);
     encoder.write(_internal_reflectance);
     encoder.write(_specular_sampling_weight);
-    encoder.write(encoder.context().image_slot(_table, false, 1u));
+    encoder.write(encoder.context().image_slot(_table, false, 1u, false));
     encoder.write_texture(_diffuse);
     encoder.write_texture(_specular);
   }

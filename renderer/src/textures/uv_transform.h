@@ -25,13 +25,28 @@ struct UvTransform {
     for (float v : {row0.x, row0.y, row1.x, row1.y, offset.x, offset.y})
       encoder.write(v);
   }
+  /// In a kernel: the transform as encoded.
+  struct Reader {
+    compute::Float a, b, c, d, e, f;
+    [[nodiscard]] compute::Float2 point(compute::Expr<float2> uv) const {
+      return compute::make_float2(a * uv.x + b * uv.y + e, c * uv.x + d * uv.y + f);
+    }
+    /// A change of uv (a derivative) through the linear part.
+    [[nodiscard]] compute::Float2 vector(compute::Expr<float2> duv) const {
+      return compute::make_float2(a * duv.x + b * duv.y, c * duv.x + d * duv.y);
+    }
+  };
+  [[nodiscard]] static Reader read(device::ParameterReader &parameters) {
+    Reader r;
+    r.a = parameters.read_float(), r.b = parameters.read_float();
+    r.c = parameters.read_float(), r.d = parameters.read_float();
+    r.e = parameters.read_float(), r.f = parameters.read_float();
+    return r;
+  }
   /// In a kernel: reads the transform and applies it to `uv`.
   [[nodiscard]] static compute::Float2 apply(device::ParameterReader &parameters,
                                              compute::Expr<float2> uv) {
-    compute::Float a = parameters.read_float(), b = parameters.read_float();
-    compute::Float c = parameters.read_float(), d = parameters.read_float();
-    compute::Float e = parameters.read_float(), f = parameters.read_float();
-    return compute::make_float2(a * uv.x + b * uv.y + e, c * uv.x + d * uv.y + f);
+    return read(parameters).point(uv);
   }
 };
 

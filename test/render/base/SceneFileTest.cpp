@@ -51,13 +51,6 @@ std::string light(const std::string &inner = "") {
   return R"(<shape type="rectangle">)" + inner + R"(<emitter type="area"/></shape>)";
 }
 
-double3 rgb_of(const Texture *t) {
-  const auto *c = dynamic_cast<const ConstantTexture *>(t);
-  EXPECT_NE(c, nullptr);
-  float3 v = c ? c->value() : float3{};
-  return {v.x, v.y, v.z};
-}
-
 } // namespace
 
 TEST_F(SceneFileTest, ParametersDefaultsAndTheCommandLine) {

@@ -379,7 +379,7 @@ TEST(Environment, EnvmapSamplesFollowTheirPdfOnEveryBackend) {
   const int tests = int(cases.size() * devices().size());
   const double significance = 1.0 - std::pow(1.0 - 0.01, 1.0 / tests);
   std::mt19937_64 rng{0x5eed};
-  std::uniform_real_distribution<float> uniform{0.f, 1.f};
+  UnitUniform<float> uniform;
   std::vector<float2> u(n);
   for (float2 &x : u)
     x = float2{std::min(uniform(rng), 0x1.fffffep-1f), std::min(uniform(rng), 0x1.fffffep-1f)};
@@ -522,7 +522,7 @@ TEST(Environment, SunTexelReceivesItsShareOfSamples) {
   const size_t n = 1 << 18;
   std::vector<float2> u(n);
   std::mt19937_64 rng{3};
-  std::uniform_real_distribution<float> uniform{0.f, 1.f};
+  UnitUniform<float> uniform;
   for (float2 &x : u)
     x = float2{std::min(uniform(rng), 0x1.fffffep-1f), std::min(uniform(rng), 0x1.fffffep-1f)};
   for (Device *device : devices()) {

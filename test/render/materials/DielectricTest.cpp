@@ -99,7 +99,7 @@ DeltaReport check_delta_samples(BsdfProbe &probe, float3 wi, const Interface &io
                                 float3 r_factor, float3 t_factor, TransportMode mode,
                                 size_t n = size_t(1) << 14) {
   std::mt19937_64 rng{uint64_t(1000 * wi.z) + 5};
-  std::uniform_real_distribution<float> uniform{0.f, 1.f};
+  UnitUniform<float> uniform;
   std::vector<float3> wis(n, wi);
   std::vector<float> u_lobe(n);
   std::vector<float2> u(n);

@@ -68,7 +68,7 @@ std::string load_error(const std::string &bsdf) {
 
 std::vector<float3> random_upper(size_t n, uint64_t seed) {
   std::mt19937_64 rng{seed};
-  std::uniform_real_distribution<float> u{0.f, 1.f};
+  UnitUniform<float> u;
   std::vector<float3> v(n);
   for (float3 &d : v)
     d = direction_from_cos_theta(u(rng), 6.2831853f * u(rng));
@@ -194,7 +194,7 @@ TEST(MaskAndBlend, NullLobesPassStraightThrough) {
       double o = textured ? 0.212671 * 0.2 + 0.715160 * 0.5 + 0.072169 * 0.8 : 0.5;
       float3 w = direction_from_cos_theta(0.6f);
       std::mt19937_64 rng{4};
-      std::uniform_real_distribution<float> u{0.f, 1.f};
+      UnitUniform<float> u;
       size_t n = 1 << 16, through = 0;
       std::vector<float> u_lobe(n);
       std::vector<float2> u2(n);

@@ -447,7 +447,7 @@ TEST(Microfacet, WeightsArePdfConsistentAndReciprocal) {
 
 TEST(Microfacet, RoughDielectricTransmissionIsTheAdjointOfImportance) {
   std::mt19937_64 rng{23};
-  std::uniform_real_distribution<float> uniform{0.f, 1.f};
+  UnitUniform<float> uniform;
   std::vector<float3> a, b;
   std::normal_distribution<float> gauss{0.f, 0.3f};
   for (int i = 0; i < 4096; ++i) {

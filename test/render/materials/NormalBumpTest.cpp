@@ -39,13 +39,22 @@ constexpr double pi = std::numbers::pi;
 
 const std::string diffuse = R"(<bsdf type="diffuse"><rgb name="reflectance" value="0.6"/></bsdf>)";
 
+/// Mitsuba 3.9's two switches of normalmap and bumpmap (both on by default).
+struct Options {
+  bool flip = true, shadowing = true;
+  [[nodiscard]] std::string xml() const {
+    return std::string{"<boolean name=\"flip_invalid_normals\" value=\""} + (flip ? "true" : "false") +
+           "\"/><boolean name=\"use_shadowing_function\" value=\"" + (shadowing ? "true" : "false") + "\"/>";
+  }
+};
+
 /// A normal map of one texel holding n (raw: the value is the encoding).
-std::string normal_map(float3 n) {
+std::string normal_map(float3 n, Options options = {}) {
   float3 e{0.5f * n.x + 0.5f, 0.5f * n.y + 0.5f, 0.5f * n.z + 0.5f};
   char rgb[96];
   std::snprintf(rgb, sizeof rgb, "%.9g, %.9g, %.9g", e.x, e.y, e.z);
-  return std::string{R"(<bsdf type="normalmap"><rgb name="normalmap" value=")"} + rgb + "\"/>" + diffuse +
-         "</bsdf>";
+  return std::string{R"(<bsdf type="normalmap"><rgb name="normalmap" value=")"} + rgb + "\"/>" +
+         options.xml() + diffuse + "</bsdf>";
 }
 
 /// A height ramp from 0 to 1 across u (two texels: bilinear between their
@@ -60,33 +69,43 @@ const std::filesystem::path &ramp_file() {
   return path;
 }
 
-std::string bump_map(double scale) {
+std::string bump_map(double scale, Options options = {}) {
   char text[64];
   std::snprintf(text, sizeof text, "%.9g", scale);
   return std::string{R"(<bsdf type="bumpmap"><texture type="bitmap"><string name="filename" value=")"} +
-         ramp_file().string() + R"("/></texture><float name="scale" value=")" + text + "\"/>" + diffuse +
-         "</bsdf>";
+         ramp_file().string() + R"("/></texture><float name="scale" value=")" + text + "\"/>" +
+         options.xml() + diffuse + "</bsdf>";
 }
 
 std::vector<float3> random_directions(size_t n, uint64_t seed) {
   std::mt19937_64 rng{seed};
-  std::uniform_real_distribution<double> u{0.0, 1.0};
+  UnitUniform<double> u;
   std::vector<float3> v(n);
   for (float3 &d : v)
     d = direction_from_cos_theta(float(1.0 - 2.0 * u(rng)), float(2.0 * pi * u(rng)));
   return v;
 }
 
-/// The largest difference of the probe's evaluate from a / pi max(0, n . wo)
-/// masked by the sides, over random pairs.
-double worst_against_tilted_lambert(BsdfProbe &probe, float3 n) {
+/// The largest difference of the probe's evaluate from Mitsuba 3.9's model
+/// of a diffuse under the normal n, over random pairs: n mirrored to
+/// (-x, -y, z) where wi sees it from behind (flip), then a / pi n . wo where
+/// wi and wo are above n and wo on the same side of both surfaces, times
+/// Estevez et al.'s 2 / (1 + sqrt(1 + min(tan^2 theta_n / 8, 1) tan^2
+/// theta_o)) (shadowing).
+double worst_against_tilted_lambert(BsdfProbe &probe, float3 normal, Options options = {}) {
   std::vector<float3> wi = random_directions(1 << 14, 3), wo = random_directions(1 << 14, 4);
   std::vector<BsdfProbe::Eval> evals = probe.evaluate(wi, wo);
+  auto tan2 = [](double cos) { return std::max(1.0 - cos * cos, 0.0) / (cos * cos); };
   double worst = 0.0;
   for (size_t i = 0; i < wi.size(); ++i) {
+    float3 n = normal;
+    if (options.flip && wi[i].z * dot(n, wi[i]) <= 0.0)
+      n = float3{-n.x, -n.y, n.z};
     double ni = dot(n, wi[i]), no = dot(n, wo[i]);
-    bool sides = wi[i].z * ni > 0.0 && wo[i].z * no > 0.0 && ni > 0.0 && no > 0.0;
+    bool sides = wo[i].z * no > 0.0 && ni > 0.0 && no > 0.0;
     double expected = sides ? 0.6 / pi * no : 0.0;
+    if (options.shadowing && sides)
+      expected *= 2.0 / (1.0 + std::sqrt(1.0 + std::min(tan2(n.z) / 8.0, 1.0) * tan2(wo[i].z)));
     worst = std::max(worst, std::abs(double(evals[i].f.y) - expected));
   }
   return worst;
@@ -104,18 +123,25 @@ TEST(NormalAndBumpMaps, FlatMapsAreTheNestedBsdf) {
 
 TEST(NormalAndBumpMaps, ValuesAreTheNestedBsdfInThePerturbedFrame) {
   float3 tilted = normalize(float3{0.3f, -0.4f, 1.f});
+  float3 ramp_normal = normalize(float3{-0.5f, 0.f, 1.f});
   struct Case {
     std::string name, xml;
     float3 normal;
+    Options options;
   } cases[] = {
-      {"normalmap (0.3, -0.4, 1)", normal_map(tilted), tilted},
+      {"normalmap (0.3, -0.4, 1)", normal_map(tilted), tilted, {}},
+      {"normalmap (0.3, -0.4, 1), no flip", normal_map(tilted, {false, true}), tilted, {false, true}},
+      {"normalmap (0.3, -0.4, 1), no shadowing", normal_map(tilted, {true, false}), tilted, {true, false}},
       // A ramp of slope 2 scaled by 0.25: dh/du = 0.5.
-      {"bumpmap slope 0.5", bump_map(0.25), normalize(float3{-0.5f, 0.f, 1.f})},
+      {"bumpmap slope 0.5", bump_map(0.25), ramp_normal, {}},
+      {"bumpmap slope 0.5, neither", bump_map(0.25, {false, false}), ramp_normal, {false, false}},
   };
   for (Device *device : devices())
     for (const Case &c : cases) {
+      if (device != &cpu() && !(c.options.flip && c.options.shadowing))
+        continue; // the switches are host-side: the cpu covers them
       BsdfProbe &probe = cached_probe(*device, {c.name, c.xml});
-      double worst = worst_against_tilted_lambert(probe, c.normal);
+      double worst = worst_against_tilted_lambert(probe, c.normal, c.options);
       std::printf("[ measured ] %s on %s: largest difference from the tilted Lambert %.2e\n", c.name.c_str(),
                   std::string(device->backend_name()).c_str(), worst);
       // The bump map's normal comes from a central difference in float32.

@@ -199,7 +199,7 @@ TEST(OrenNayar, SmoothLimitIsLambertAndAlphaMayBeATexture) {
   BsdfProbe &constant = cached_probe(cpu(), {"roughdiffuse alpha 0.7", R"(<bsdf type="roughdiffuse"><float name="alpha" value="0.7"/>
       <rgb name="reflectance" value="0.3, 0.6, 0.9"/></bsdf>)"});
   std::mt19937_64 rng{3};
-  std::uniform_real_distribution<float> u{0.f, 1.f};
+  UnitUniform<float> u;
   std::vector<float3> wi, wo;
   for (int i = 0; i < 256; ++i) {
     wi.push_back(direction_from_cos_theta(u(rng), 6.2831853f * u(rng)));

@@ -309,7 +309,7 @@ PooledStatistic pooled_statistic(const std::vector<double> &observed, const std:
 ChiSquareResult chi_square(BsdfProbe &probe, float3 wi, size_t sample_count, int test_count) {
   ChiSquareResult r;
   std::mt19937_64 rng{0x5eed};
-  std::uniform_real_distribution<float> uniform{0.f, 1.f};
+  UnitUniform<float> uniform;
   std::vector<float3> wis(sample_count, wi);
   std::vector<float> u_lobe(sample_count);
   std::vector<float2> u(sample_count);
@@ -369,7 +369,7 @@ ChiSquareResult chi_square(BsdfProbe &probe, float3 wi, size_t sample_count, int
 namespace {
 
 float3 random_direction(std::mt19937_64 &rng) {
-  std::uniform_real_distribution<double> u{0.0, 1.0};
+  UnitUniform<double> u;
   double z = 1.0 - 2.0 * u(rng), phi = 2.0 * pi * u(rng);
   return direction(phi, z);
 }
@@ -381,7 +381,7 @@ double max_component(float3 v) { return std::max({std::abs(v.x), std::abs(v.y), 
 ConsistencyResult consistency(BsdfProbe &probe, size_t n, double tolerance) {
   ConsistencyResult r;
   std::mt19937_64 rng{7};
-  std::uniform_real_distribution<float> uniform{0.f, 1.f};
+  UnitUniform<float> uniform;
   std::vector<float3> wi(n);
   std::vector<float> u_lobe(n);
   std::vector<float2> u(n);
@@ -460,7 +460,7 @@ double reciprocity_error(BsdfProbe &probe, size_t n) {
 
 Albedo albedo(BsdfProbe &probe, float3 wi, size_t n, TransportMode mode) {
   std::mt19937_64 rng{13};
-  std::uniform_real_distribution<float> uniform{0.f, 1.f};
+  UnitUniform<float> uniform;
   size_t side = std::max<size_t>(1, size_t(std::sqrt(double(n))));
   n = side * side;
   std::vector<float3> wis(n, wi);
@@ -491,7 +491,7 @@ Albedo albedo(BsdfProbe &probe, float3 wi, size_t n, TransportMode mode) {
 
 RobustnessResult robustness(BsdfProbe &probe, size_t n) {
   std::mt19937_64 rng{17};
-  std::uniform_real_distribution<float> uniform{0.f, 1.f};
+  UnitUniform<float> uniform;
   auto degenerate = [&](size_t i) -> float3 {
     float3 d = random_direction(rng);
     switch (i % 10) {
@@ -561,7 +561,7 @@ ChiSquareResult local_chi_square(BsdfProbe &probe, float3 wi, double3 center, Wi
     return float3{float(d.x), float(d.y), float(d.z)};
   };
   std::mt19937_64 rng{0xc41};
-  std::uniform_real_distribution<float> uniform{0.f, 1.f};
+  UnitUniform<float> uniform;
   std::vector<float3> wis(sample_count, wi);
   std::vector<float> u_lobe(sample_count);
   std::vector<float2> u(sample_count);

@@ -31,6 +31,8 @@
 #include <luisa/render/pipeline.h>
 #include <luisa/runtime.h>
 
+#include "support/statistics.h"
+
 #include <array>
 #include <memory>
 #include <string>

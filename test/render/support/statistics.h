@@ -13,11 +13,30 @@
 #include <luisa/core/basic_types.h>
 
 #include <array>
+#include <cstdint>
 #include <functional>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 namespace luisa::render::test {
+
+/// Uniform variates in [0, 1) from the top bits of a 64-bit engine's output
+/// (24 for float, 53 for double). Replaces std::uniform_real_distribution,
+/// which in libstdc++ evaluates a long-double logarithm on every call (a
+/// third of the host time of the BSDF tests) and can round up to 1.
+template <typename T>
+struct UnitUniform {
+  static_assert(std::is_same_v<T, float> || std::is_same_v<T, double>);
+  template <typename Engine>
+  T operator()(Engine &engine) const {
+    static_assert(Engine::max() == UINT64_MAX, "needs a 64-bit engine");
+    if constexpr (std::is_same_v<T, float>)
+      return float(engine() >> 40) * 0x1p-24f;
+    else
+      return double(engine() >> 11) * 0x1p-53;
+  }
+};
 
 /// A render's per-pixel means and per-sample variances (rgb in xyz of the
 /// float4s), row-major from the top.

@@ -197,6 +197,52 @@ TEST_F(TextureTest, BilinearLookupsMatchAHostModelInEveryWrapMode) {
   }
 }
 
+TEST_F(TextureTest, TrilinearLookupsChooseTheLevelOfThePixelFootprint) {
+  // The orthographic view spans the rectangle's uv [0, 1] over 32 pixels, so
+  // with to_uv scaled by k one pixel spans k / 32 of uv: pbrt's level is
+  // log2(16) + log2(2 k / 32 * max(1/8, 1/sqrt(spp))) for the 16-texel-wide
+  // image, log2(k) at 1 spp. Level 4 of the 16x8 image is its 1x1 mean.
+  auto trilinear = [&](double k, int spp) {
+    char scale[32];
+    std::snprintf(scale, sizeof scale, "%.9g", k);
+    return albedo(std::string(R"(<texture name="reflectance" type="bitmap">
+        <string name="filename" value="texels.png"/><string name="filter_type" value="trilinear"/>
+        <transform name="to_uv"><scale value=")") + scale + R"("/></transform></texture>)",
+                  rectangle, spp);
+  };
+  double3 mean{0.0, 0.0, 0.0};
+  for (uint32_t y = 0; y < texture_height; ++y)
+    for (uint32_t x = 0; x < texture_width; ++x)
+      for (int c = 0; c < 3; ++c)
+        mean[c] += srgb_to_linear(texel(x, y)[c]) / double(texture_width * texture_height);
+  auto worst_from_mean = [&](const std::vector<float> &pixels) {
+    double worst = 0.0;
+    for (size_t i = 0; i < pixels.size(); ++i)
+      worst = std::max(worst, std::abs(pixels[i] - mean[i % 3]));
+    return worst;
+  };
+  // Level 4 and beyond (clamped): every pixel is the mean, at 1 spp and, with
+  // the footprint scaled by 1/8, at 64 spp for a k 8 times larger.
+  for (auto [k, spp] : {std::pair{16.0, 1}, std::pair{40.0, 1}, std::pair{128.0, 64}}) {
+    double worst = worst_from_mean(trilinear(k, spp));
+    std::printf("[ measured ] trilinear, to_uv scale %g at %d spp: largest difference from the mean %.2e\n", k,
+                spp, worst);
+    EXPECT_LT(worst, 1e-5) << "scale " << k << ", " << spp << " spp";
+  }
+  // One level finer the pixels differ from the mean; the same footprint at
+  // 64 spp is 3 levels finer.
+  for (auto [k, spp] : {std::pair{8.0, 1}, std::pair{16.0, 64}})
+    EXPECT_GT(worst_from_mean(trilinear(k, spp)), 0.05) << "scale " << k << ", " << spp << " spp";
+  // Magnified (level <= 0) it is the bilinear lookup, sample for sample.
+  std::vector<float> bilinear = albedo(R"(<texture name="reflectance" type="bitmap">
+      <string name="filename" value="texels.png"/><transform name="to_uv"><scale value="0.5"/></transform></texture>)",
+                                       rectangle, 1);
+  std::vector<float> magnified = trilinear(0.5, 1);
+  ASSERT_EQ(bilinear.size(), magnified.size());
+  for (size_t i = 0; i < bilinear.size(); ++i)
+    ASSERT_NEAR(magnified[i], bilinear[i], 1e-6) << "value " << i;
+}
+
 TEST_F(TextureTest, CheckerboardsAlternateTheirColours) {
   std::vector<float> pixels = albedo(R"(<texture name="reflectance" type="checkerboard">
       <rgb name="color0" value="0.8"/><rgb name="color1" value="0.1"/>

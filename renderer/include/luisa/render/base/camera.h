@@ -32,6 +32,15 @@ public:
   [[nodiscard]] const Transform &to_world() const noexcept { return _to_world; }
   [[nodiscard]] float near_clip() const noexcept { return _near_clip; }
   [[nodiscard]] float far_clip() const noexcept { return _far_clip; }
+  /// How the ray through one pixel differs from the ray through the next, at
+  /// the image centre (pbrt-v4's camera ray differentials): its origin moves
+  /// by `origin` world units and its direction by `direction` (the tangent
+  /// of the angle). Texture filtering sizes its footprints by it.
+  struct PixelStep {
+    float origin = 0.f;
+    float direction = 0.f;
+  };
+  [[nodiscard]] virtual PixelStep pixel_step() const noexcept = 0;
   /// Whether ray generation takes the second 2-D sample (a lens).
   [[nodiscard]] virtual bool needs_aperture_sample() const noexcept { return false; }
   /// One line for --explain.

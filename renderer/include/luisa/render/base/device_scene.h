@@ -32,6 +32,13 @@ struct ShapeSample {
   Float2 barycentrics; // (b1, b2) in it
 };
 
+/// How a surface point moves from one pixel to the next (DeviceScene::
+/// position_differentials): towards the points seen one pixel across and
+/// one pixel down.
+struct PositionDifferentials {
+  Float3 dp_dx, dp_dy;
+};
+
 struct EmitterSample {
   LightSample sample;
   /// Whether the shadow ray reached the light.
@@ -89,6 +96,17 @@ public:
   /// Samples the image in bindless slot `slot` (with the sampler it was
   /// given) at `uv`, (0, 0) being the top left of the image.
   [[nodiscard]] virtual Float4 sample_image(Expr<uint> slot, Expr<float2> uv) const = 0;
+  /// Samples mip level `level` (fractional: a blend of the two levels around
+  /// it where the slot's filter is linear) of an image made with mip levels.
+  [[nodiscard]] virtual Float4 sample_image(Expr<uint> slot, Expr<float2> uv,
+                                            Expr<float> level) const = 0;
+  /// pbrt-v4's approximation of a pixel's footprint at the point `p` of a
+  /// surface with normal `n` (Camera::Approximate_dp_dxy), used at every
+  /// path vertex: the rays one pixel across and one down from the camera's
+  /// ray through `p` (Camera::pixel_step), met with the tangent plane, scaled
+  /// by max(1/8, 1/sqrt(spp)) as the pixel filter averages the rest.
+  [[nodiscard]] virtual PositionDifferentials position_differentials(Expr<float3> p,
+                                                                     Expr<float3> n) const = 0;
   /// The texel `texel` (column, row from the top) of the image in `slot`.
   [[nodiscard]] virtual Float4 read_image(Expr<uint> slot, Expr<uint2> texel) const = 0;
   /// Word `index` of the buffer in bindless slot `slot` (EncoderContext::buffer_slot).

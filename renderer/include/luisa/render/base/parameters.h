@@ -45,9 +45,10 @@ public:
   /// The accel instance an area light sits on.
   [[nodiscard]] virtual uint32_t emitter_instance(const Light *light) = 0;
   /// A bindless slot holding `image` as linear float4 texels, sampled
-  /// bilinearly or not, with `wrap` (0 repeat, 1 clamp, 2 mirror).
+  /// bilinearly or not, with `wrap` (0 repeat, 1 clamp, 2 mirror), with
+  /// the full chain of mip levels where `mip_mapped`.
   [[nodiscard]] virtual uint32_t image_slot(const ImageData &image, bool bilinear,
-                                            uint32_t wrap) = 0;
+                                            uint32_t wrap, bool mip_mapped) = 0;
   /// A bindless slot holding `words` as a buffer of uint (tables too large
   /// for the parameter words, e.g. an envmap's sampling distribution), read
   /// in kernels by DeviceScene::read_word.

@@ -1,0 +1,2 @@
+<!-- matpreview's preview object: invisible, leaving the diffuse interior. -->
+<bsdf type="null"/>
