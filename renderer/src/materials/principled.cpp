@@ -328,21 +328,17 @@ public:
                                         const device::DeviceScene &scene) const override {
     PrincipledValues v;
     v.base_color = clamp(scene.evaluate_texture(parameters.read_texture(), it, swl).xyz(), 0.f, 1.f);
-    auto scalar = [&](bool flag) -> Float {
-      if (!flag)
-        return 0.f;
-      return device::read_scalar_parameter(parameters, scene, it, swl);
-    };
-    v.roughness = scalar(true);
-    v.anisotropic = scalar(_lobes.anisotropic);
-    v.metallic = scalar(_lobes.metallic);
-    v.spec_trans = scalar(_lobes.spec_trans);
-    v.spec_tint = scalar(_lobes.spec_tint);
-    v.sheen = scalar(_lobes.sheen);
-    v.sheen_tint = scalar(_lobes.sheen_tint);
-    v.clearcoat = scalar(_lobes.clearcoat);
-    v.clearcoat_gloss = scalar(_lobes.clearcoat);
-    v.flatness = scalar(_lobes.flatness);
+    device::OptionalScalars scalars{parameters, scene, it, swl};
+    v.roughness = scalars.next();
+    v.anisotropic = scalars.next(_lobes.anisotropic);
+    v.metallic = scalars.next(_lobes.metallic);
+    v.spec_trans = scalars.next(_lobes.spec_trans);
+    v.spec_tint = scalars.next(_lobes.spec_tint);
+    v.sheen = scalars.next(_lobes.sheen);
+    v.sheen_tint = scalars.next(_lobes.sheen_tint);
+    v.clearcoat = scalars.next(_lobes.clearcoat);
+    v.clearcoat_gloss = scalars.next(_lobes.clearcoat);
+    v.flatness = scalars.next(_lobes.flatness);
     v.eta = parameters.read_float();
     v.specular_rate = parameters.read_float();
     v.clearcoat_rate = parameters.read_float();

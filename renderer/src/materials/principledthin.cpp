@@ -280,21 +280,17 @@ public:
                                         const device::DeviceScene &scene) const override {
     ThinValues v;
     v.base_color = clamp(scene.evaluate_texture(parameters.read_texture(), it, swl).xyz(), 0.f, 1.f);
-    auto scalar = [&](bool flag) -> Float {
-      if (!flag)
-        return 0.f;
-      return device::read_scalar_parameter(parameters, scene, it, swl);
-    };
-    v.roughness = scalar(true);
-    v.eta = scalar(true);
-    v.anisotropic = scalar(_lobes.anisotropic);
-    v.spec_trans = scalar(_lobes.spec_trans);
-    v.spec_tint = scalar(_lobes.spec_tint);
-    v.sheen = scalar(_lobes.sheen);
-    v.sheen_tint = scalar(_lobes.sheen_tint);
-    v.flatness = scalar(_lobes.flatness);
+    device::OptionalScalars scalars{parameters, scene, it, swl};
+    v.roughness = scalars.next();
+    v.eta = scalars.next();
+    v.anisotropic = scalars.next(_lobes.anisotropic);
+    v.spec_trans = scalars.next(_lobes.spec_trans);
+    v.spec_tint = scalars.next(_lobes.spec_tint);
+    v.sheen = scalars.next(_lobes.sheen);
+    v.sheen_tint = scalars.next(_lobes.sheen_tint);
+    v.flatness = scalars.next(_lobes.flatness);
     // Given in [0, 2], used in [0, 1].
-    v.diff_trans = 0.5f * scalar(_lobes.diff_trans);
+    v.diff_trans = 0.5f * scalars.next(_lobes.diff_trans);
     v.specular_reflect_rate = parameters.read_float();
     v.specular_trans_rate = parameters.read_float();
     v.diffuse_reflect_rate = parameters.read_float();

@@ -47,8 +47,26 @@ class SampledWavelengths;
                                           const SurfaceInteraction &it,
                                           const SampledWavelengths &swl);
 
-/// Mitsuba's luminance of a linear sRGB colour.
-[[nodiscard]] Float rgb_luminance(Expr<float3> rgb);
+/// The scalar parameters of a closure whose model leaves some out, in the
+/// order they were encoded: `next(present)` reads the next one where the
+/// model has it and is 0 where it does not (nothing was encoded for it).
+class OptionalScalars {
+public:
+  OptionalScalars(ParameterReader &parameters, const DeviceScene &scene, const SurfaceInteraction &it,
+                  const SampledWavelengths &swl) noexcept
+      : _parameters{&parameters}, _scene{&scene}, _it{&it}, _swl{&swl} {}
+  [[nodiscard]] Float next(bool present = true) const {
+    if (!present)
+      return 0.f;
+    return read_scalar_parameter(*_parameters, *_scene, *_it, *_swl);
+  }
+
+private:
+  ParameterReader *_parameters;
+  const DeviceScene *_scene;
+  const SurfaceInteraction *_it;
+  const SampledWavelengths *_swl;
+};
 
 /// Mitsuba's luminance of a linear sRGB colour.
 [[nodiscard]] Float rgb_luminance(Expr<float3> rgb);

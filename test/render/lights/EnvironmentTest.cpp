@@ -317,33 +317,13 @@ struct ChiSquare {
   bool impossible = false;
 };
 
-/// Mitsuba's pooling: cells by expected count, those below 5 pooled until
-/// their sum exceeds 5.
+/// Mitsuba's pooled statistic (statistics.h) and its p-value.
 ChiSquare chi_square(const std::vector<double> &observed, const std::vector<double> &expected) {
-  std::vector<size_t> order(expected.size());
-  std::iota(order.begin(), order.end(), size_t(0));
-  std::sort(order.begin(), order.end(), [&](size_t a, size_t b) { return expected[a] < expected[b]; });
+  PooledStatistic pooled = pooled_statistic(observed, expected);
   ChiSquare r;
-  double pooled_observed = 0.0, pooled_expected = 0.0;
-  for (size_t i : order) {
-    if (expected[i] == 0.0 && observed[i] != 0.0)
-      r.impossible = true;
-    if (expected[i] >= 5.0) {
-      double d = observed[i] - expected[i];
-      r.statistic += d * d / expected[i];
-      ++r.dof;
-    } else if (observed[i] != 0.0 || expected[i] != 0.0) {
-      pooled_observed += observed[i];
-      pooled_expected += expected[i];
-      if (pooled_expected > 5.0) {
-        double d = pooled_observed - pooled_expected;
-        r.statistic += d * d / pooled_expected;
-        pooled_observed = pooled_expected = 0.0;
-        ++r.dof;
-      }
-    }
-  }
-  --r.dof;
+  r.statistic = pooled.statistic;
+  r.dof = pooled.dof;
+  r.impossible = pooled.impossible;
   boost::math::chi_squared distribution(std::max(r.dof, 1));
   r.p_value = boost::math::cdf(boost::math::complement(distribution, r.statistic));
   return r;

@@ -98,16 +98,8 @@ struct DeltaReport {
 DeltaReport check_delta_samples(BsdfProbe &probe, float3 wi, const Interface &ior, bool thin,
                                 float3 r_factor, float3 t_factor, TransportMode mode,
                                 size_t n = size_t(1) << 14) {
-  std::mt19937_64 rng{uint64_t(1000 * wi.z) + 5};
-  UnitUniform<float> uniform;
-  std::vector<float3> wis(n, wi);
-  std::vector<float> u_lobe(n);
-  std::vector<float2> u(n);
-  for (size_t k = 0; k < n; ++k) {
-    u_lobe[k] = std::min(uniform(rng), 0x1.fffffep-1f);
-    u[k] = float2{uniform(rng), uniform(rng)};
-  }
-  std::vector<BsdfProbe::Sample> samples = probe.sample(wis, u_lobe, u, mode);
+  SampleInputs inputs = uniform_sample_inputs(n, uint64_t(1000 * wi.z) + 5);
+  std::vector<BsdfProbe::Sample> samples = probe.sample(std::vector<float3>(n, wi), inputs.u_lobe, inputs.u, mode);
   double eta = ior.eta();
   bool inside = wi.z < 0.f;
   // The IORs on the incident and the far side (the normal points outside).

@@ -193,16 +193,9 @@ TEST(MaskAndBlend, NullLobesPassStraightThrough) {
       BsdfProbe &mask = cached_probe(*device, {"mask", "<bsdf type=\"mask\">" + opacity + diffuse_xml + "</bsdf>"});
       double o = textured ? 0.212671 * 0.2 + 0.715160 * 0.5 + 0.072169 * 0.8 : 0.5;
       float3 w = direction_from_cos_theta(0.6f);
-      std::mt19937_64 rng{4};
-      UnitUniform<float> u;
       size_t n = 1 << 16, through = 0;
-      std::vector<float> u_lobe(n);
-      std::vector<float2> u2(n);
-      for (size_t i = 0; i < n; ++i) {
-        u_lobe[i] = std::min(u(rng), 0x1.fffffep-1f);
-        u2[i] = float2{u(rng), u(rng)};
-      }
-      auto samples = mask.sample(std::vector<float3>(n, w), u_lobe, u2);
+      SampleInputs inputs = uniform_sample_inputs(n, 4);
+      auto samples = mask.sample(std::vector<float3>(n, w), inputs.u_lobe, inputs.u);
       for (const auto &x : samples)
         if (x.lobe == bsdf_flags::NULL_TRANSMISSION) {
           ++through;

@@ -15,10 +15,11 @@ importance transport. Directions: wi over the sphere (the upper hemisphere
 for one-sided BSDFs), wo uniform or near the specular reflection or
 refraction of wi (where the lobes are).
 """
-import math
 import random
 
 import mitsuba as mi
+
+from mitsuba_reference_directions import normalize, refract, uniform_sphere
 
 mi.set_variant("scalar_rgb")
 
@@ -56,27 +57,6 @@ CONFIGS = [
     '<string name="int_ior" value="diamond"/><boolean name="sample_visible" value="false"/></bsdf>',
 ]
 PAIRS = 48
-
-
-def normalize(v):
-    n = math.sqrt(sum(c * c for c in v))
-    return [c / n for c in v]
-
-
-def uniform_sphere(rng):
-    z = 1.0 - 2.0 * rng.random()
-    phi = 2.0 * math.pi * rng.random()
-    r = math.sqrt(max(0.0, 1.0 - z * z))
-    return [r * math.cos(phi), r * math.sin(phi), z]
-
-
-def refract(wi, eta):
-    # About the macro normal; eta = interior over exterior.
-    e = eta if wi[2] > 0 else 1.0 / eta
-    cos_t2 = 1.0 - (1.0 - wi[2] ** 2) / (e * e)
-    if cos_t2 <= 0:
-        return None
-    return normalize([-wi[0] / e, -wi[1] / e, -math.copysign(math.sqrt(cos_t2), wi[2])])
 
 
 def main():

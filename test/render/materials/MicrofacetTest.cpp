@@ -68,14 +68,6 @@ using namespace luisa::render::test;
 
 namespace {
 
-struct MitsubaValue {
-  int config;
-  float3 wi, wo;
-  float3 f_radiance;
-  float pdf_radiance;
-  float3 f_importance;
-  float pdf_importance;
-};
 #include "MicrofacetMitsubaReference.inc"
 
 bool long_run() {
@@ -378,35 +370,12 @@ TEST(Microfacet, EvaluateAndPdfMatchMitsuba) {
       bool beckmann = xml.find("ggx") == std::string::npos;
       bool plastic = xml.find("roughplastic") != std::string::npos;
       double tolerance = beckmann ? 1e-2 : plastic ? 3e-3 : 2e-3;
-      std::vector<float3> wi, wo;
       std::vector<const MitsubaValue *> values;
       for (const MitsubaValue &v : mitsuba_values)
-        if (v.config == config) {
-          wi.push_back(v.wi);
-          wo.push_back(v.wo);
+        if (v.config == config)
           values.push_back(&v);
-        }
       for (TransportMode mode : {TransportMode::RADIANCE, TransportMode::IMPORTANCE}) {
-        std::vector<BsdfProbe::Eval> ours = probe.evaluate(wi, wo, mode);
-        double scale_f = 1e-6, scale_pdf = 1e-6;
-        for (const MitsubaValue *v : values) {
-          float3 f = mode == TransportMode::RADIANCE ? v->f_radiance : v->f_importance;
-          scale_f = std::max({scale_f, double(f.x), double(f.y), double(f.z)});
-          scale_pdf = std::max(scale_pdf, double(mode == TransportMode::RADIANCE ? v->pdf_radiance : v->pdf_importance));
-        }
-        double worst_f = 0.0, worst_pdf = 0.0;
-        for (size_t i = 0; i < values.size(); ++i) {
-          const MitsubaValue &v = *values[i];
-          float3 f = mode == TransportMode::RADIANCE ? v.f_radiance : v.f_importance;
-          float pdf = mode == TransportMode::RADIANCE ? v.pdf_radiance : v.pdf_importance;
-          for (int c = 0; c < 3; ++c) {
-            // Relative to the value, and to the largest (the far tails are tiny).
-            double e = std::abs(double(ours[i].f[c]) - f[c]) / std::max(std::abs(double(f[c])), 0.05 * scale_f);
-            worst_f = std::max(worst_f, e);
-          }
-          worst_pdf = std::max(worst_pdf, std::abs(double(ours[i].pdf) - pdf) /
-                                              std::max(std::abs(double(pdf)), 0.05 * scale_pdf));
-        }
+        auto [worst_f, worst_pdf] = compare_with_mitsuba(probe, values, mode);
         char text[300];
         std::snprintf(text, sizeof text, "Mitsuba config %d (%s transport): worst f error %.2e, pdf %.2e",
                       config, mode == TransportMode::RADIANCE ? "radiance" : "importance", worst_f, worst_pdf);

@@ -22,6 +22,8 @@ import random
 import drjit as dr
 import mitsuba as mi
 
+from mitsuba_reference_directions import normalize, refract, uniform_sphere
+
 mi.set_variant("llvm_ad_rgb")
 
 CONFIGS = [
@@ -54,26 +56,6 @@ CONFIGS = [
 PAIRS = 48
 ALBEDO_COSINES = [1.0, 0.5, 0.1, -0.6]
 ALBEDO_SAMPLES = 1 << 20
-
-
-def normalize(v):
-    n = math.sqrt(sum(c * c for c in v))
-    return [c / n for c in v]
-
-
-def uniform_sphere(rng):
-    z = 1.0 - 2.0 * rng.random()
-    phi = 2.0 * math.pi * rng.random()
-    r = math.sqrt(max(0.0, 1.0 - z * z))
-    return [r * math.cos(phi), r * math.sin(phi), z]
-
-
-def refract(wi, eta):
-    e = eta if wi[2] > 0 else 1.0 / eta
-    cos_t2 = 1.0 - (1.0 - wi[2] ** 2) / (e * e)
-    if cos_t2 <= 0:
-        return None
-    return normalize([-wi[0] / e, -wi[1] / e, -math.copysign(math.sqrt(cos_t2), wi[2])])
 
 
 def direction(cos_theta, phi=0.7):

@@ -41,14 +41,6 @@ using namespace luisa::render::test;
 
 namespace {
 
-struct MitsubaValue {
-  int config;
-  float3 wi, wo;
-  float3 f_radiance;
-  float pdf_radiance;
-  float3 f_importance;
-  float pdf_importance;
-};
 struct MitsubaAlbedo {
   int config;
   float cos_theta;
@@ -156,41 +148,17 @@ TEST(Principled, EvaluateAndPdfMatchMitsuba) {
         continue;
       std::string xml = mitsuba_configs[config];
       BsdfProbe &probe = cached_probe(*device, {"mitsuba config " + std::to_string(config), xml});
-      std::vector<float3> wi, wo;
       std::vector<const MitsubaValue *> values;
       for (const MitsubaValue &v : mitsuba_values)
-        if (v.config == config) {
-          wi.push_back(v.wi);
-          wo.push_back(v.wo);
+        if (v.config == config)
           values.push_back(&v);
-        }
+      // Mitsuba's pdf from the back of an opaque principled is not 0 for a
+      // BSDF that is (principled.cpp): ours is 0 there.
+      bool opaque = xml.find("principledthin") == std::string::npos && xml.find("spec_trans") == std::string::npos;
+      auto mitsuba_pdf = [opaque](const MitsubaValue &v, float pdf) { return opaque && v.wi.z < 0.f ? 0.f : pdf; };
       for (TransportMode mode : {TransportMode::RADIANCE, TransportMode::IMPORTANCE}) {
         bool radiance = mode == TransportMode::RADIANCE;
-        std::vector<BsdfProbe::Eval> ours = probe.evaluate(wi, wo, mode);
-        double scale_f = 1e-6, scale_pdf = 1e-6;
-        for (const MitsubaValue *v : values) {
-          float3 f = radiance ? v->f_radiance : v->f_importance;
-          scale_f = std::max({scale_f, double(f.x), double(f.y), double(f.z)});
-          scale_pdf = std::max(scale_pdf, double(radiance ? v->pdf_radiance : v->pdf_importance));
-        }
-        double worst_f = 0.0, worst_pdf = 0.0;
-        for (size_t i = 0; i < values.size(); ++i) {
-          const MitsubaValue &v = *values[i];
-          float3 f = radiance ? v.f_radiance : v.f_importance;
-          float pdf = radiance ? v.pdf_radiance : v.pdf_importance;
-          // Mitsuba's pdf from the back of an opaque principled is not 0
-          // for a BSDF that is (principled.cpp): ours is 0 there.
-          bool opaque_back = v.wi.z < 0.f && xml.find("principledthin") == std::string::npos &&
-                             xml.find("spec_trans") == std::string::npos;
-          if (opaque_back)
-            pdf = 0.f;
-          for (int c = 0; c < 3; ++c) {
-            double e = std::abs(double(ours[i].f[c]) - f[c]) / std::max(std::abs(double(f[c])), 0.05 * scale_f);
-            worst_f = std::max(worst_f, e);
-          }
-          worst_pdf = std::max(worst_pdf, std::abs(double(ours[i].pdf) - pdf) /
-                                              std::max(std::abs(double(pdf)), 0.05 * scale_pdf));
-        }
+        auto [worst_f, worst_pdf] = compare_with_mitsuba(probe, values, mode, mitsuba_pdf);
         char text[300];
         std::snprintf(text, sizeof text, "Mitsuba config %d (%s transport): worst f error %.2e, pdf %.2e", config,
                       radiance ? "radiance" : "importance", worst_f, worst_pdf);

@@ -266,58 +266,55 @@ std::vector<double> integrate_pdf(BsdfProbe &probe, float3 wi, double floor) {
 
 } // namespace
 
-namespace {
-
-/// Mitsuba's pooled chi-square statistic: cells sorted by expected count,
-/// those expecting fewer than 5 pooled until their sum exceeds 5. Sets
-/// `impossible` where a cell of expected count 0 has samples.
-struct PooledStatistic {
-  double statistic = 0.0;
-  int dof = 0;
-  bool impossible = false;
-};
-PooledStatistic pooled_statistic(const std::vector<double> &observed, const std::vector<double> &expected) {
-  std::vector<size_t> order(expected.size());
-  std::iota(order.begin(), order.end(), size_t(0));
-  std::sort(order.begin(), order.end(), [&](size_t a, size_t b) { return expected[a] < expected[b]; });
-  PooledStatistic r;
-  double pooled_observed = 0.0, pooled_expected = 0.0;
-  for (size_t i : order) {
-    if (expected[i] == 0.0 && observed[i] != 0.0)
-      r.impossible = true;
-    if (expected[i] >= 5.0) {
-      double d = observed[i] - expected[i];
-      r.statistic += d * d / expected[i];
-      ++r.dof;
-    } else if (observed[i] != 0.0 || expected[i] != 0.0) {
-      pooled_observed += observed[i];
-      pooled_expected += expected[i];
-      if (pooled_expected > 5.0) {
-        double d = pooled_observed - pooled_expected;
-        r.statistic += d * d / pooled_expected;
-        pooled_observed = pooled_expected = 0.0;
-        ++r.dof;
-      }
-    }
+MitsubaComparison compare_with_mitsuba(BsdfProbe &probe, const std::vector<const MitsubaValue *> &values,
+                                       TransportMode mode,
+                                       const std::function<float(const MitsubaValue &, float)> &mitsuba_pdf) {
+  bool radiance = mode == TransportMode::RADIANCE;
+  std::vector<float3> wi, wo;
+  for (const MitsubaValue *v : values) {
+    wi.push_back(v->wi);
+    wo.push_back(v->wo);
   }
-  --r.dof;
+  std::vector<BsdfProbe::Eval> ours = probe.evaluate(wi, wo, mode);
+  auto expected_pdf = [&](const MitsubaValue &v) {
+    float pdf = radiance ? v.pdf_radiance : v.pdf_importance;
+    return mitsuba_pdf ? mitsuba_pdf(v, pdf) : pdf;
+  };
+  double scale_f = 1e-6, scale_pdf = 1e-6;
+  for (const MitsubaValue *v : values) {
+    float3 f = radiance ? v->f_radiance : v->f_importance;
+    scale_f = std::max({scale_f, double(f.x), double(f.y), double(f.z)});
+    scale_pdf = std::max(scale_pdf, double(expected_pdf(*v)));
+  }
+  MitsubaComparison r;
+  for (size_t i = 0; i < values.size(); ++i) {
+    float3 f = radiance ? values[i]->f_radiance : values[i]->f_importance;
+    double pdf = expected_pdf(*values[i]);
+    for (int c = 0; c < 3; ++c)
+      r.worst_f = std::max(r.worst_f, std::abs(double(ours[i].f[c]) - f[c]) /
+                                          std::max(std::abs(double(f[c])), 0.05 * scale_f));
+    r.worst_pdf = std::max(r.worst_pdf, std::abs(double(ours[i].pdf) - pdf) / std::max(std::abs(pdf), 0.05 * scale_pdf));
+  }
   return r;
 }
 
-} // namespace
+SampleInputs uniform_sample_inputs(size_t n, uint64_t seed) {
+  std::mt19937_64 rng{seed};
+  UnitUniform<float> uniform;
+  SampleInputs inputs{std::vector<float>(n), std::vector<float2>(n)};
+  for (size_t i = 0; i < n; ++i) {
+    inputs.u_lobe[i] = uniform(rng);
+    float x = uniform(rng);
+    inputs.u[i] = float2{x, uniform(rng)};
+  }
+  return inputs;
+}
 
 ChiSquareResult chi_square(BsdfProbe &probe, float3 wi, size_t sample_count, int test_count) {
   ChiSquareResult r;
-  std::mt19937_64 rng{0x5eed};
-  UnitUniform<float> uniform;
-  std::vector<float3> wis(sample_count, wi);
-  std::vector<float> u_lobe(sample_count);
-  std::vector<float2> u(sample_count);
-  for (size_t i = 0; i < sample_count; ++i) {
-    u_lobe[i] = std::min(uniform(rng), 0x1.fffffep-1f);
-    u[i] = float2{std::min(uniform(rng), 0x1.fffffep-1f), std::min(uniform(rng), 0x1.fffffep-1f)};
-  }
-  std::vector<BsdfProbe::Sample> samples = probe.sample(wis, u_lobe, u);
+  SampleInputs inputs = uniform_sample_inputs(sample_count, 0x5eed);
+  std::vector<BsdfProbe::Sample> samples =
+      probe.sample(std::vector<float3>(sample_count, wi), inputs.u_lobe, inputs.u);
   std::vector<double> observed(size_t(phi_bins) * cos_bins, 0.0);
   for (const BsdfProbe::Sample &s : samples) {
     bool zero = s.weight.x == 0.f && s.weight.y == 0.f && s.weight.z == 0.f;
@@ -560,18 +557,10 @@ ChiSquareResult local_chi_square(BsdfProbe &probe, float3 wi, double3 center, Wi
     d = d * (1.0 / std::sqrt(luisa::dot(d, d)));
     return float3{float(d.x), float(d.y), float(d.z)};
   };
-  std::mt19937_64 rng{0xc41};
-  UnitUniform<float> uniform;
-  std::vector<float3> wis(sample_count, wi);
-  std::vector<float> u_lobe(sample_count);
-  std::vector<float2> u(sample_count);
-  for (size_t i = 0; i < sample_count; ++i) {
-    u_lobe[i] = std::min(uniform(rng), 0x1.fffffep-1f);
-    u[i] = float2{std::min(uniform(rng), 0x1.fffffep-1f), std::min(uniform(rng), 0x1.fffffep-1f)};
-  }
+  SampleInputs inputs = uniform_sample_inputs(sample_count, 0xc41);
   std::vector<double> observed(B * B + 1, 0.0);
   size_t binned = 0;
-  for (const BsdfProbe::Sample &s : probe.sample(wis, u_lobe, u)) {
+  for (const BsdfProbe::Sample &s : probe.sample(std::vector<float3>(sample_count, wi), inputs.u_lobe, inputs.u)) {
     bool zero = s.weight.x == 0.f && s.weight.y == 0.f && s.weight.z == 0.f;
     double3 wo{s.wo.x, s.wo.y, s.wo.z};
     double along = luisa::dot(wo, c);

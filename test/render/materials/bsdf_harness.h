@@ -34,6 +34,7 @@
 #include "support/statistics.h"
 
 #include <array>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -84,6 +85,37 @@ private:
   compute::Device *_device;
   BsdfUnderTest _bsdf;
 };
+
+/// One (wi, wo) pair of a configuration as Mitsuba 3 evaluates it, from the
+/// tables the *MitsubaReference.py scripts generate (the .inc files).
+struct MitsubaValue {
+  int config;
+  float3 wi, wo;
+  float3 f_radiance;
+  float pdf_radiance;
+  float3 f_importance;
+  float pdf_importance;
+};
+
+/// The probe's evaluate and pdf against Mitsuba's at the values of one
+/// configuration, in `mode`: the worst error of each, relative to the value
+/// and at least to 5 % of the largest (the far tails are tiny).
+/// `mitsuba_pdf`, where given, replaces Mitsuba's pdf of a value (where the
+/// models differ on purpose).
+struct MitsubaComparison {
+  double worst_f = 0.0, worst_pdf = 0.0;
+};
+[[nodiscard]] MitsubaComparison
+compare_with_mitsuba(BsdfProbe &probe, const std::vector<const MitsubaValue *> &values, TransportMode mode,
+                     const std::function<float(const MitsubaValue &, float)> &mitsuba_pdf = {});
+
+/// `n` uniform sample inputs in [0, 1) drawn from `seed` (u_lobe, u.x, u.y
+/// for each sample in turn).
+struct SampleInputs {
+  std::vector<float> u_lobe;
+  std::vector<float2> u;
+};
+[[nodiscard]] SampleInputs uniform_sample_inputs(size_t n, uint64_t seed);
 
 /// A probe made once per device and BSDF and kept for the process (its
 /// kernels compile once).

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <numeric>
 #include <stdexcept>
 
 namespace luisa::render::test {
@@ -220,6 +221,34 @@ ImageStats load_stats(const std::string &mean_file, const std::string &variance_
     s.variance[i] = float4{source->pixels[i * vc + vr], source->pixels[i * vc + vg],
                            source->pixels[i * vc + vb], 0.f};
   return s;
+}
+
+PooledStatistic pooled_statistic(const std::vector<double> &observed, const std::vector<double> &expected) {
+  std::vector<size_t> order(expected.size());
+  std::iota(order.begin(), order.end(), size_t(0));
+  std::sort(order.begin(), order.end(), [&](size_t a, size_t b) { return expected[a] < expected[b]; });
+  PooledStatistic r;
+  double pooled_observed = 0.0, pooled_expected = 0.0;
+  for (size_t i : order) {
+    if (expected[i] == 0.0 && observed[i] != 0.0)
+      r.impossible = true;
+    if (expected[i] >= 5.0) {
+      double d = observed[i] - expected[i];
+      r.statistic += d * d / expected[i];
+      ++r.dof;
+    } else if (observed[i] != 0.0 || expected[i] != 0.0) {
+      pooled_observed += observed[i];
+      pooled_expected += expected[i];
+      if (pooled_expected > 5.0) {
+        double d = pooled_observed - pooled_expected;
+        r.statistic += d * d / pooled_expected;
+        pooled_observed = pooled_expected = 0.0;
+        ++r.dof;
+      }
+    }
+  }
+  --r.dof;
+  return r;
 }
 
 } // namespace luisa::render::test

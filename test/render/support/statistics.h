@@ -101,6 +101,17 @@ struct Power {
 [[nodiscard]] Power measure_power(const ImageStats &a, const ImageStats &b,
                                   const std::function<bool(const ImageStats &, const ImageStats &)> &passes);
 
+/// Mitsuba's pooled chi-square statistic (ChiSquareTest): cells sorted by
+/// expected count, those expecting fewer than 5 pooled until their sum
+/// exceeds 5; `impossible` where a cell of expected count 0 has samples.
+struct PooledStatistic {
+  double statistic = 0.0;
+  int dof = 0;
+  bool impossible = false;
+};
+[[nodiscard]] PooledStatistic pooled_statistic(const std::vector<double> &observed,
+                                               const std::vector<double> &expected);
+
 /// RGB EXR files: the mean (channels R, G, B) and, where given, a variance
 /// file or channels "variance.R/G/B" in the same file.
 [[nodiscard]] ImageStats load_stats(const std::string &mean_file, const std::string &variance_file,

@@ -243,6 +243,100 @@ TEST_F(TextureTest, TrilinearLookupsChooseTheLevelOfThePixelFootprint) {
     ASSERT_NEAR(magnified[i], bilinear[i], 1e-6) << "value " << i;
 }
 
+/// The albedo of a diffuse rectangle, scaled by `scale` and placed by
+/// `placement`, textured by `texture`, seen by a 30-degree perspective
+/// camera at `origin` looking at `target` (32x32 pixels, box filter).
+std::string perspective_scene(const std::string &texture, const std::string &origin, const std::string &target,
+                              const std::string &placement, int spp) {
+  return R"(<scene version="3.0.0">
+  <integrator type="aov"><string name="aovs" value="albedo:albedo"/></integrator>
+  <sensor type="perspective"><float name="fov" value="30"/>
+    <transform name="to_world"><lookat origin=")" + origin + R"(" target=")" + target + R"(" up="0, 1, 0"/></transform>
+    <sampler type="independent"><integer name="sample_count" value=")" + std::to_string(spp) + R"("/></sampler>
+    <film type="hdrfilm"><integer name="width" value="32"/><integer name="height" value="32"/>
+      <rfilter type="box"/></film>
+  </sensor>
+  <shape type="rectangle"><transform name="to_world">)" + placement + R"(</transform>
+    <bsdf type="diffuse">)" + texture + R"(</bsdf></shape>
+</scene>)";
+}
+
+std::string trilinear_texture(const char *filter, double k) {
+  char scale[32];
+  std::snprintf(scale, sizeof scale, "%.9g", k);
+  return std::string(R"(<texture name="reflectance" type="bitmap"><string name="filename" value="texels.png"/>
+      <string name="filter_type" value=")") + filter + R"("/><transform name="to_uv"><scale value=")" + scale +
+         R"("/></transform></texture>)";
+}
+
+TEST_F(TextureTest, TrilinearFootprintsFollowThePerspectiveCamera) {
+  // The rectangle scaled to [-2, 2]^2 at distance 5 facing the camera:
+  // one pixel at the image centre spans 5 * 2 tan(15 deg) / 32 = 0.0837 of
+  // its 4 units, so with to_uv scaled by k the centre's level at 1 spp is
+  // log2(16) + log2(2 k 0.0837 / 4) = 4.42 at k = 32 (every other pixel,
+  // seeing the plane obliquely, higher): the image's 1x1 mean everywhere.
+  // At k = 8 (2.42 at the centre) the pixels differ from it.
+  double3 mean{0.0, 0.0, 0.0};
+  for (uint32_t y = 0; y < texture_height; ++y)
+    for (uint32_t x = 0; x < texture_width; ++x)
+      for (int c = 0; c < 3; ++c)
+        mean[c] += srgb_to_linear(texel(x, y)[c]) / double(texture_width * texture_height);
+  auto worst_from_mean = [&](double k) {
+    std::unique_ptr<Scene> scene = Scene::load_string(
+        perspective_scene(trilinear_texture("trilinear", k), "0, 0, -5", "0, 0, 0",
+                          R"(<scale value="2"/><rotate y="1" angle="180"/>)", 1),
+        "t.xml", _dir);
+    RenderResult result = render_scene(cpu(), *scene);
+    double worst = 0.0;
+    for (size_t p = 0; p < size_t(view) * view; ++p)
+      for (int c = 0; c < 3; ++c)
+        worst = std::max(worst, std::abs(result.pixels[p * result.channels.size() + c] - mean[c]));
+    return worst;
+  };
+  double coarse = worst_from_mean(32.0), fine = worst_from_mean(8.0);
+  std::printf("[ measured ] trilinear under the perspective camera: largest difference from the mean %.2e at "
+              "k = 32, %.3f at k = 8\n",
+              coarse, fine);
+  EXPECT_LT(coarse, 1e-5);
+  EXPECT_GT(fine, 0.05);
+}
+
+TEST_F(TextureTest, TrilinearKeepsTheImageMeanAndRemovesTheAliasingNoise) {
+  // A floor of the texture repeated 400 times, seen from 1 unit above
+  // towards the horizon: far away each pixel covers many texels, which
+  // bilinear lookups alias into noise and trilinear ones average. The
+  // prefiltered mean per pixel is the texture's local mean: the image
+  // means agree (a box-filtered chain keeps the mean; what differs is the
+  // blur across the footprint) while the per-sample variance drops.
+  const std::string floor = R"(<scale value="50"/><rotate x="1" angle="90"/>)";
+  auto render = [&](const char *filter) {
+    std::unique_ptr<Scene> scene = Scene::load_string(
+        perspective_scene(trilinear_texture(filter, 400.0), "0, 1, -5", "0, 0, 10", floor, 64), "t.xml", _dir);
+    return stats_of(render_scene(cpu(), *scene));
+  };
+  ImageStats bilinear = render("bilinear"), trilinear = render("trilinear");
+  double3 mean_b{0.0, 0.0, 0.0}, mean_t{0.0, 0.0, 0.0};
+  double variance_b = 0.0, variance_t = 0.0;
+  for (size_t p = 0; p < bilinear.mean.size(); ++p) {
+    for (int c = 0; c < 3; ++c) {
+      mean_b[c] += bilinear.mean[p][c];
+      mean_t[c] += trilinear.mean[p][c];
+      variance_b += bilinear.variance[p][c];
+      variance_t += trilinear.variance[p][c];
+    }
+  }
+  double worst_ratio = 0.0;
+  for (int c = 0; c < 3; ++c)
+    worst_ratio = std::max(worst_ratio, std::abs(mean_t[c] / mean_b[c] - 1.0));
+  std::printf("[ measured ] receding floor, 64 spp: image means of trilinear / bilinear within %.2f %%, "
+              "per-sample variance %.3f of bilinear's\n",
+              100.0 * worst_ratio, variance_t / variance_b);
+  // The mean's 1 % is the test's power against a uniform bias; the variance
+  // bound fails where the level stays at 0 (ratio 1).
+  EXPECT_LT(worst_ratio, 0.01);
+  EXPECT_LT(variance_t, 0.25 * variance_b);
+}
+
 TEST_F(TextureTest, CheckerboardsAlternateTheirColours) {
   std::vector<float> pixels = albedo(R"(<texture name="reflectance" type="checkerboard">
       <rgb name="color0" value="0.8"/><rgb name="color1" value="0.1"/>
