@@ -114,7 +114,8 @@ fs::path derive_scene(const fs::path &scene, const fs::path &fragment, const std
   auto load = [](pugi::xml_document &document, const fs::path &file) {
     pugi::xml_parse_result parsed = document.load_file(file.c_str());
     if (!parsed)
-      throw std::runtime_error(file.string() + ": " + parsed.description());
+      throw std::runtime_error(file.string() + ": " + parsed.description() + " at byte " +
+                               std::to_string(parsed.offset));
   };
   pugi::xml_document document, material;
   load(document, scene);
